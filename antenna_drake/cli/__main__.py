@@ -1,0 +1,5 @@
+import sys
+
+from antenna_drake.cli import main
+
+sys.exit(main())

@@ -1,0 +1,78 @@
+"""Helpers shared by the command modules."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+
+from antenna_drake.io import to_json
+
+
+class UsageError(ValueError):
+    """Bad command-line input; reported on stderr with exit status 2."""
+
+
+def usage_error_types() -> tuple:
+    """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
+    from antenna_drake.io import OutputExistsError
+    from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
+    from antenna_drake.scenario import ScenarioError
+
+    return (ScenarioError, WorkspaceError, ForwardKinematicsError, OutputExistsError)
+
+
+@dataclasses.dataclass
+class CommandResult:
+    """What a command returns: a JSON-ready dict and the human-readable text."""
+
+    data: dict
+    text: str
+    exit_code: int = 0
+
+
+def emit(args, result: CommandResult) -> int:
+    if getattr(args, "json", False):
+        sys.stdout.write(to_json(result.data) + "\n")
+    else:
+        sys.stdout.write(result.text.rstrip("\n") + "\n")
+    sys.stdout.flush()
+    return result.exit_code
+
+
+def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scenario",
+        default=None,
+        metavar="NAME_OR_PATH",
+        help="shipped scenario name or YAML file (default: paper_k1, the paper's mechanism with K1)",
+    )
+
+
+def add_json_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout and nothing else")
+
+
+def finite_float(name: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open=False, hi_open=False):
+    """An argparse type: a finite float in [lo, hi] (open ends where asked), naming the option."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number; got '{text}'") from None
+        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+        if not ok:
+            lb = "(" if lo_open else "["
+            rb = ")" if hi_open else "]"
+            raise argparse.ArgumentTypeError(f"{name} = {text} is outside the allowed range {lb}{lo:g}, {hi:g}{rb}")
+        return v
+
+    return parse
+
+
+def load_scenario_arg(args):
+    from antenna_drake.scenario import load_scenario
+
+    return load_scenario(args.scenario)

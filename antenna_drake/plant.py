@@ -1,0 +1,314 @@
+"""Drake model of the mechanism: a continuous-time MultibodyPlant from SDFormat.
+
+:func:`build_plant` parses the scenario's SDFormat model (the committed
+``sdf/antenna_6ups.sdf`` for the shipped scenarios, or one generated on the
+fly), gives the platform roll-pitch-yaw floating coordinates
+(``RpyFloatingJoint``), adds the payload and, when wanted, a
+``PrismaticSpring`` per leg, and finalizes the plant.
+
+The tree has 24 degrees of freedom (6 platform, 6 x (2 universal + 1
+prismatic)); the six bushings at B_i close the loops.
+
+Generalized coordinates: the platform joint's q = [roll, pitch, yaw, x, y, z]
+and v = [w_WP_W, v_WC_W]; :class:`AntennaPlant` converts to and from the
+project's pose ``X = [x, y, z, roll, pitch, yaw]`` and twist
+``V = [v_WC_W, w_WP_W]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import (
+    JointIndex,
+    PrismaticSpring,
+    RotationalInertia,
+    RpyFloatingJoint,
+    SpatialInertia,
+)
+from pydrake.systems.framework import DiagramBuilder
+
+from antenna_drake import kinematics as kin
+from antenna_drake import sdf_model
+from antenna_drake.scenario import Scenario, ScenarioError, inertia_matrix
+
+
+def configure_parser(parser: Parser) -> Parser:
+    """Make ``package://antenna_drake/...`` resolve to the shipped models."""
+    pm = parser.package_map()
+    if not pm.Contains(sdf_model.PACKAGE_NAME):
+        pm.Add(sdf_model.PACKAGE_NAME, str(sdf_model.sdf_package_dir()))
+    return parser
+
+
+@dataclasses.dataclass
+class AntennaPlant:
+    """A finalized plant plus the handles and conversions the project needs."""
+
+    plant: MultibodyPlant
+    scene_graph: object
+    scenario: Scenario
+    geometry: kin.Geometry
+    sdf_source: str
+    platform_body: object
+    platform_joint: RpyFloatingJoint
+    universal_joints: list
+    leg_joints: list
+    bushings: list
+    leg_springs: list
+    payload_body: object | None
+    home_lengths_m: np.ndarray
+
+    # -- index bookkeeping ------------------------------------------------
+    @property
+    def platform_q_index(self) -> np.ndarray:
+        """Plant q indices of X = [x, y, z, roll, pitch, yaw]."""
+        s = self.platform_joint.position_start()
+        return np.array([s + 3, s + 4, s + 5, s, s + 1, s + 2])
+
+    @property
+    def platform_v_index(self) -> np.ndarray:
+        """Plant v indices of V = [v_WC_W, w_WP_W]."""
+        s = self.platform_joint.velocity_start()
+        return np.array([s + 3, s + 4, s + 5, s, s + 1, s + 2])
+
+    @property
+    def leg_q_index(self) -> np.ndarray:
+        return np.array([j.position_start() for j in self.leg_joints])
+
+    @property
+    def leg_v_index(self) -> np.ndarray:
+        return np.array([j.velocity_start() for j in self.leg_joints])
+
+    @property
+    def universal_q_index(self) -> np.ndarray:
+        """(6, 2) plant q indices of the universal joint angles (q0, q1)."""
+        return np.array([[j.position_start(), j.position_start() + 1] for j in self.universal_joints])
+
+    @property
+    def universal_v_index(self) -> np.ndarray:
+        return np.array([[j.velocity_start(), j.velocity_start() + 1] for j in self.universal_joints])
+
+    @property
+    def actuation_matrix(self) -> np.ndarray:
+        """B with generalized forces ``B u``; u = leg forces (N) in leg order 1..6."""
+        return self.plant.MakeActuationMatrix()
+
+    # -- state from the project's coordinates -----------------------------
+    def assembled_positions(self, X: np.ndarray) -> np.ndarray:
+        """Plant positions q with every joint assembled from inverse kinematics."""
+        X = np.asarray(X, float).reshape(6)
+        ik = kin.inverse_kinematics(self.geometry, X)
+        q = np.zeros(self.plant.num_positions())
+        q[self.platform_q_index] = X
+        q[self.leg_q_index] = ik.lengths[0] - self.home_lengths_m
+        q[self.universal_q_index] = kin.universal_joint_angles(self.geometry, ik.unit)[0]
+        return q
+
+    def assembled_velocities(self, X: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Plant velocities v consistent with platform twist V (loops closed)."""
+        X = np.asarray(X, float).reshape(6)
+        V = np.asarray(V, float).reshape(6)
+        rates = kin.leg_rates(self.geometry, X, V)
+        v = np.zeros(self.plant.num_velocities())
+        v[self.platform_v_index] = V
+        v[self.leg_v_index] = rates.length_rates[0]
+        v[self.universal_v_index] = rates.universal_rates[0]
+        return v
+
+    def set_pose(self, context, X: np.ndarray, V: np.ndarray | None = None, *, check_workspace: bool = True):
+        """Set the plant state to pose X (and twist V, default zero), loops closed.
+
+        ``context`` is the plant's context. With ``check_workspace`` a pose
+        outside the workspace raises :class:`kinematics.WorkspaceError`.
+        """
+        X = np.asarray(X, float).reshape(6)
+        if check_workspace:
+            kin.require_in_workspace(self.geometry, X)
+        self.plant.SetPositions(context, self.assembled_positions(X))
+        V = np.zeros(6) if V is None else V
+        self.plant.SetVelocities(context, self.assembled_velocities(X, V))
+
+    # -- physical quantities out of a state --------------------------------
+    def platform_pose(self, context) -> np.ndarray:
+        return self.plant.GetPositions(context)[self.platform_q_index]
+
+    def platform_twist(self, context) -> np.ndarray:
+        return self.plant.GetVelocities(context)[self.platform_v_index]
+
+    def leg_lengths(self, context) -> np.ndarray:
+        """Leg lengths (m) from the prismatic joints: home length + extension."""
+        return self.home_lengths_m + self.plant.GetPositions(context)[self.leg_q_index]
+
+    def bushing_deflections(self, context) -> np.ndarray:
+        """(6, 3) m: position of each upper link's joint point from B_i, in world."""
+        out = np.zeros((6, 3))
+        for i, b in enumerate(self.bushings):
+            X_WA = b.frameA().CalcPoseInWorld(context)
+            X_WC = b.frameC().CalcPoseInWorld(context)
+            out[i] = X_WC.translation() - X_WA.translation()
+        return out
+
+    def summary(self) -> dict:
+        """Bodies, joints, dimensions of the model (plain Python types)."""
+        p = self.plant
+        joints = [p.get_joint(JointIndex(i)) for i in range(p.num_joints())]
+        return {
+            "scenario": self.scenario.name,
+            "sdf_source": self.sdf_source,
+            "num_bodies": p.num_bodies(),
+            "bodies": [p.get_body(b).name() for b in p.GetBodyIndices(self.platform_body.model_instance())],
+            "joints": {j.name(): j.type_name() for j in joints},
+            "num_positions": p.num_positions(),
+            "num_velocities": p.num_velocities(),
+            "num_actuators": p.num_actuators(),
+            "num_bushings": len(self.bushings),
+            "num_leg_springs": len(self.leg_springs),
+            "time_step_s": p.time_step(),
+        }
+
+
+def _spatial_inertia_about_origin(mass: float, inertia_com: list[float], p_BoBcm) -> SpatialInertia:
+    I = inertia_matrix(inertia_com)
+    return SpatialInertia.MakeFromCentralInertia(
+        mass, np.asarray(p_BoBcm, float), RotationalInertia(I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])
+    )
+
+
+def build_plant(
+    scenario: Scenario,
+    builder: DiagramBuilder | None = None,
+    *,
+    leg_springs: bool = True,
+    time_step: float = 0.0,
+) -> AntennaPlant:
+    """Build and finalize the plant of ``scenario``.
+
+    Parameters
+    ----------
+    scenario : a validated :class:`Scenario`.
+    builder : when given, the plant and a SceneGraph are added to it
+        (``AddMultibodyPlantSceneGraph``); otherwise a bare plant is made.
+    leg_springs : add a ``PrismaticSpring`` of ``legs.stiffness_n_per_m`` per
+        leg, unstretched at the initial position (actuator compliance).
+    time_step : 0 for a continuous-time plant (the project's default).
+    """
+    geometry = scenario.geometry()  # validates
+    if builder is not None:
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+    else:
+        plant, scene_graph = MultibodyPlant(time_step), None
+    parser = configure_parser(Parser(plant))
+    url = scenario.model.sdf_url
+    if url:
+        try:
+            if url.startswith("package://"):
+                (model,) = parser.AddModels(url=url)
+            else:
+                (model,) = parser.AddModels(file_name=url)
+        except Exception as e:
+            raise ScenarioError(f"model.sdf_url = '{url}': cannot be parsed as an SDFormat model: {e}") from None
+        source = url
+    else:
+        (model,) = parser.AddModelsFromString(sdf_model.generate_sdf(scenario), "sdf")
+        source = "generated from scenario"
+
+    platform = plant.GetBodyByName("platform", model)
+    X0 = geometry.home_pose
+    joint = RpyFloatingJoint("platform_floating", plant.world_frame(), platform.body_frame())
+    joint = plant.AddJoint(joint)
+    joint.set_default_angles(X0[3:])
+    joint.set_default_translation(X0[:3])
+
+    payload_body = None
+    pl = scenario.payload
+    if pl.mass_kg > 0:
+        payload_body = plant.AddRigidBody(
+            "payload", model, _spatial_inertia_about_origin(pl.mass_kg, pl.inertia_kg_m2, [0, 0, 0])
+        )
+        plant.WeldFrames(platform.body_frame(), payload_body.body_frame(), RigidTransform(np.asarray(pl.com_m, float)))
+
+    universal = [plant.GetJointByName(f"universal_{i + 1}", model) for i in range(6)]
+    legs = [plant.GetJointByName(f"leg_{i + 1}", model) for i in range(6)]
+    for j in legs:
+        j.set_default_damping(scenario.legs.damping_n_s_per_m)
+    springs = []
+    if leg_springs:
+        for j in legs:
+            springs.append(plant.AddForceElement(PrismaticSpring(j, 0.0, scenario.legs.stiffness_n_per_m)))
+    plant.Finalize()
+
+    bushings = []
+    from pydrake.multibody.tree import LinearBushingRollPitchYaw, ForceElementIndex
+
+    for i in range(plant.num_force_elements()):
+        fe = plant.get_force_element(ForceElementIndex(i))
+        if isinstance(fe, LinearBushingRollPitchYaw):
+            bushings.append(fe)
+    bushings.sort(key=lambda b: b.frameA().name())
+    home_lengths = kin.inverse_kinematics(geometry, X0).lengths[0]
+    ap = AntennaPlant(
+        plant=plant,
+        scene_graph=scene_graph,
+        scenario=scenario,
+        geometry=geometry,
+        sdf_source=source,
+        platform_body=platform,
+        platform_joint=joint,
+        universal_joints=universal,
+        leg_joints=legs,
+        bushings=bushings,
+        leg_springs=springs,
+        payload_body=payload_body,
+        home_lengths_m=home_lengths,
+    )
+    if url:
+        _check_model_matches_scenario(ap)
+    return ap
+
+
+def _check_model_matches_scenario(ap: AntennaPlant, tol: float = 1e-9) -> None:
+    """A model loaded from a file must be the one the scenario describes."""
+    plant, s = ap.plant, ap.scenario
+    ctx = plant.CreateDefaultContext()
+    ap.set_pose(ctx, ap.geometry.home_pose, check_workspace=False)
+    problems = []
+    if len(ap.bushings) != 6:
+        problems.append(f"{len(ap.bushings)} bushings instead of 6")
+    model = ap.platform_body.model_instance()
+
+    def cmp(name, got, want):
+        got, want = np.asarray(got, float), np.asarray(want, float)
+        if got.shape != want.shape or not np.allclose(got, want, rtol=tol, atol=tol):
+            problems.append(f"{name}: model {np.round(got, 9).tolist()} vs scenario {np.round(want, 9).tolist()}")
+
+    cmp("platform mass", ap.platform_body.default_mass(), s.platform.mass_kg)
+    for i in range(6):
+        lower = plant.GetBodyByName(f"lower_link_{i + 1}", model)
+        upper = plant.GetBodyByName(f"upper_link_{i + 1}", model)
+        cmp(f"lower_link_{i + 1} mass", lower.default_mass(), s.lower_link.mass_kg)
+        cmp(f"upper_link_{i + 1} mass", upper.default_mass(), s.upper_link.mass_kg)
+        cmp(f"lower_link_{i + 1} centre of mass", lower.default_com(), [0, 0, s.lower_link.com_offset_m])
+        cmp(f"upper_link_{i + 1} centre of mass", upper.default_com(), [0, 0, -s.upper_link.com_offset_m])
+        cmp(f"A{i + 1} position", lower.EvalPoseInWorld(ctx).translation(), ap.geometry.p_WA[i])
+    if ap.bushings:
+        bd = ap.bushing_deflections(ctx)
+        if np.max(np.abs(bd)) > 1e-9:
+            problems.append(f"bushings deflected by {np.max(np.abs(bd)):.3g} m at the initial position "
+                            f"(joint layout differs)")
+        for b in ap.bushings:
+            cmp(f"bushing {b.frameA().name()} force stiffness", b.force_stiffness_constants(),
+                [s.bushing.force_stiffness_n_per_m] * 3)
+            cmp(f"bushing {b.frameA().name()} force damping", b.force_damping_constants(),
+                [s.bushing.force_damping_n_s_per_m] * 3)
+    if problems:
+        raise ScenarioError(
+            f"model.sdf_url = '{s.model.sdf_url}' does not describe scenario '{s.name}': "
+            + "; ".join(problems[:4])
+            + ("; ..." if len(problems) > 4 else "")
+            + ". Leave model.sdf_url empty to generate the model from the scenario."
+        )

@@ -1,0 +1,1 @@
+"""Shipped SDFormat models (package data; the top-level sdf/ folder)."""

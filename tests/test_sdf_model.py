@@ -1,0 +1,101 @@
+"""The committed SDFormat model is the generated one, parses, and is found after install."""
+
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from antenna_drake import sdf_model
+from antenna_drake.scenario import load_scenario
+
+
+def test_committed_sdf_equals_regenerated(scenario_k1):
+    committed = sdf_model.default_sdf_path().read_text()
+    assert sdf_model.generate_sdf(scenario_k1) == committed, (
+        "sdf/antenna_6ups.sdf is stale: run `antenna-drake export-sdf --out sdf/antenna_6ups.sdf --force`"
+    )
+
+
+def test_derived_scenarios_share_the_committed_model():
+    base = sdf_model.generate_sdf(load_scenario("paper_k1"))
+    for name in ("paper_k2", "paper_10t"):
+        # Only the header comment (scenario name) differs: stiffness and payload are added in Python.
+        other = sdf_model.generate_sdf(load_scenario(name))
+        assert other.splitlines()[5:] == base.splitlines()[5:]
+
+
+def test_default_sdf_structure():
+    root = ET.parse(sdf_model.default_sdf_path()).getroot()
+    joints = root.findall("./model/joint")
+    assert sum(j.get("type") == "universal" for j in joints) == 6
+    assert sum(j.get("type") == "prismatic" for j in joints) == 6
+    bushings = root.findall("./model/{http://drake.mit.edu}linear_bushing_rpy")
+    assert len(bushings) == 6
+    for b in bushings:
+        torque_k = b.find("{http://drake.mit.edu}bushing_torque_stiffness").text.split()
+        assert [float(x) for x in torque_k] == [0.0, 0.0, 0.0]  # spherical joints
+
+
+def test_default_sdf_parses_in_drake():
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from antenna_drake.plant import configure_parser
+
+    plant = MultibodyPlant(0.0)
+    configure_parser(Parser(plant)).AddModels(url=sdf_model.DEFAULT_SDF_URL)
+    plant.Finalize()
+    types = [plant.get_joint(j).type_name() for j in plant.GetJointIndices()]
+    assert types.count("universal") == 6 and types.count("prismatic") == 6
+    assert plant.num_actuators() == 6
+
+
+def test_corrupt_sdf_gives_clear_error(tmp_path, scenario_k1):
+    import dataclasses
+
+    from antenna_drake.plant import build_plant
+    from antenna_drake.scenario import ScenarioError
+
+    bad = tmp_path / "bad.sdf"
+    bad.write_text("<sdf version='1.9'><model name='x'><link name='platform'>")
+    s = dataclasses.replace(scenario_k1, model=dataclasses.replace(scenario_k1.model, sdf_url=str(bad)))
+    with pytest.raises(ScenarioError, match=r"model.sdf_url = .*bad.sdf.*cannot be parsed"):
+        build_plant(s)
+    missing = dataclasses.replace(scenario_k1, model=dataclasses.replace(scenario_k1.model, sdf_url=str(tmp_path / "no.sdf")))
+    with pytest.raises(ScenarioError, match=r"model.sdf_url"):
+        build_plant(missing)
+
+
+def test_mismatched_sdf_is_rejected(scenario_k1):
+    import dataclasses
+
+    from antenna_drake.plant import build_plant
+    from antenna_drake.scenario import ScenarioError
+
+    other = dataclasses.replace(scenario_k1, home_height_m=1.3)  # geometry differs from the committed file
+    with pytest.raises(ScenarioError, match="does not describe scenario"):
+        build_plant(other)
+    # Without sdf_url the model is generated and matches.
+    gen = dataclasses.replace(other, model=dataclasses.replace(other.model, sdf_url=""))
+    assert build_plant(gen).sdf_source == "generated from scenario"
+
+
+def test_model_found_after_non_editable_install(tmp_path):
+    """`pip install .` (no -e) into a fresh target must ship the SDF and scenarios."""
+    import os
+    import pathlib
+    import subprocess
+    import sys
+
+    repo = pathlib.Path(__file__).resolve().parent.parent
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+                    "--target", str(target), str(repo)], check=True, capture_output=True)
+    code = (
+        "import antenna_drake, sys; from antenna_drake.sdf_model import default_sdf_path;"
+        "from antenna_drake.plant import build_plant; from antenna_drake.scenario import load_scenario;"
+        "p = default_sdf_path(); assert p.is_file(), p; assert 'site' in antenna_drake.__file__;"
+        "ap = build_plant(load_scenario('paper_10t')); print(p)"
+    )
+    env = dict(os.environ, PYTHONPATH=str(target))
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, check=True, capture_output=True, text=True)
+    assert str(target) in out.stdout
