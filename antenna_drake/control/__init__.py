@@ -1,0 +1,1 @@
+"""Closed-loop control (paper Sec. 5)."""
