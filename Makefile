@@ -18,7 +18,7 @@ $(BIN)/.installed: pyproject.toml
 venv: $(BIN)/.installed
 
 reproduce: $(BIN)/.installed
-	$(BIN)/antenna-drake info
+	$(BIN)/antenna-drake reproduce --out $(OUT) --force
 
 test: $(BIN)/.installed
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q

@@ -21,6 +21,7 @@ import sys
 # Module names (in this package) of the commands, in help order.
 COMMAND_MODULES = [
     "info",
+    "reproduce",
     "export_sdf",
 ]
 

@@ -1,0 +1,32 @@
+"""``antenna-drake reproduce``: the paper end to end (the README's main job)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument
+
+NAME = "reproduce"
+HELP = "run every study on the paper scenarios and write tables, figures and report.md into --out"
+
+
+def add_arguments(parser):
+    parser.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
+    parser.add_argument("--force", action="store_true", help="replace a non-empty output folder")
+    parser.add_argument("--short", action="store_true", help="coarser grids and shorter runs (for tests)")
+    parser.add_argument("--only", action="append", default=[], metavar="STUDY",
+                        help="run only this study (repeatable)")
+    add_json_argument(parser)
+
+
+def run(args) -> CommandResult:
+    from antenna_drake import reproduce
+
+    unknown = [n for n in args.only if n not in reproduce.STUDIES]
+    if unknown:
+        raise UsageError(f"--only {unknown[0]}: unknown study; allowed: {', '.join(reproduce.STUDIES)}")
+    opt = reproduce.ReproduceOptions(out=Path(args.out), force=args.force, short=args.short, only=tuple(args.only))
+    summary = reproduce.run(opt)
+    text = "\n".join([f"wrote {len(summary['files'])} files to {summary['output_dir']} "
+                      f"in {summary['wall_time_s']:.1f} s", f"report: {Path(summary['output_dir']) / 'report.md'}"])
+    return CommandResult({k: v for k, v in summary.items() if k != "metadata"}, text)
