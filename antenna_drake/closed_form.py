@@ -1,0 +1,302 @@
+"""Closed-form Newton-Euler inverse dynamics of the 6-UPS mount (paper Sec. 2, Eqs. 1-16).
+
+Plain numpy, independent of Drake, vectorised over N samples (no Python loop
+over samples). The model is exact for the mechanism as modelled in
+:mod:`antenna_drake.plant`: rigid platform (plus an optional rigid payload whose
+centre of mass is offset from C), and per leg a lower link joined to the base
+by a universal joint (first axis fixed in the base) and an upper link sliding
+along it, joined to the platform at B_i by a spherical joint.
+
+Derivation (what replaces the paper's Eqs. 5-15)
+------------------------------------------------
+Notation per leg i (world coordinates, index i dropped): ``s`` leg unit vector,
+``l`` length, ``u1`` base-fixed U-joint axis, ``u2 = (s x u1)/cos q1`` the
+second U-joint axis, ``n = u1 x u2 = (s - (u1.s) u1)/cos q1`` the normal to
+both axes (``n.s = cos q1``, ``u1.s = sin q1``), ``r_B = R_WP p_PB`` and
+``a_B = a_C + alpha x r_B + w x (w x r_B)``.
+
+1. *Leg kinematics.* ``ldot = s.v_B``, ``sdot = (v_B - ldot s)/l``. Both links
+   share the angular velocity ``w_L = q0d u1 + q1d u2``. Its part normal to the
+   leg is ``s x sdot``; its axial part follows from ``w_L . n = 0``:
+   ``w_L = s x sdot + lam s`` with ``lam = -n.(s x sdot)/cos q1`` (equal to
+   ``q0d sin q1``, the spin that spherical-spherical derivations drop).
+   With ``sddot = alpha_L x s + w_L x sdot``: the normal part of ``alpha_L`` is
+   ``s x (sddot - w_L x sdot) = s x ((a_B - 2 ldot sdot)/l - w_L x sdot)``, and
+   ``alpha_L = q0dd u1 + q1dd u2 + q0d q1d n`` gives ``alpha_L . n = q0d q1d``,
+   which fixes the axial part ``mu = (q0d q1d - n.alpha_perp)/cos q1``.
+   ``lddot = s.a_B + l |sdot|^2``, ``sddot = (a_B - lddot s - 2 ldot sdot)/l``;
+   COM accelerations ``a_1 = c_1 sddot`` and ``a_2 = a_B - c_2 sddot``.
+2. *Whole-leg moment balance about A* (the paper's Eqs. 5 and 7 added, taken
+   about the fixed point A so the base reaction force drops out). With ``f_B``
+   the force the leg exerts on the platform at B and ``t`` the U-joint
+   reaction torque (along ``n``)::
+
+       t n - l s x f_B + G_A = D,
+       D   = sum_k [I_k alpha_L + w_L x I_k w_L + m_k r_k x a_k],
+       G_A = (m_1 c_1 + m_2 (l - c_2)) s x g,
+
+   ``r_1 = c_1 s``, ``r_2 = (l - c_2) s``, ``I_k`` the links' central
+   inertias in world (link frame ``[u2 x s, u2, s]``, i.e.
+   ``R_WF Rx(q0) Ry(q1)``). The axial projection gives
+   ``t = s.(D - G_A)/cos q1``; then ``s x f_B = (t n + G_A - D)/l`` and the
+   transverse force ``f_perp = (s x f_B) x s``.
+3. *Upper link, axial force balance* (prismatic joint: no axial constraint
+   force): ``s.f_B = tau + m_2 (g - a_2).s``, so
+   ``f_B = tau s + b`` with ``b = m_2 ((g - a_2).s) s + f_perp``.
+   (The paper's Eq. 9 mixes the two links' masses and drops the axial spin.)
+4. *Platform Newton-Euler about C* (Eq. 1, with the payload making the
+   centre of mass ``r = R_WP r_cm`` offset from C)::
+
+       sum f_B + m g + F_d = m (a_C + alpha x r + w x (w x r))
+       sum r_B x f_B + r x m g + n_d = I_C alpha + w x I_C w + m r x a_C
+
+   so ``J^T tau + [F_d; n_d] = Q(X, V, Vdot)`` with ``Q`` the platform's inertial
+   wrench minus its weight wrench minus ``sum_i [b_i; r_B,i x b_i]``. This is
+   Eq. 16, ``M(X) Vdot + h(X, V) = J^T tau + wrench``. The paper's Eqs. 13/14
+   (``J^T F_pi (J^T M_pi J)``) should read: the legs contribute
+   ``J_i^T M_i J_i`` style terms through ``Q``; here they enter exactly through
+   ``b_i``, which is affine in ``Vdot``.
+5. ``Q`` is affine in ``Vdot``; :meth:`ClosedFormModel.task_space_terms` obtains
+   ``h = Q(X, V, 0)`` and ``M[:, j] = Q(X, V, e_j) - h`` from one batched call of
+   the same code with seven accelerations per pose (exact up to rounding).
+
+Leg springs and leg damping are not part of this model: ``tau`` is the total
+axial force each leg must deliver.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from antenna_drake import kinematics as kin
+from antenna_drake.scenario import Scenario, inertia_matrix
+
+__all__ = ["ClosedFormModel", "LegReactions"]
+
+
+def _cross(a, b):
+    """Cross product of component-first arrays (3, ...)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _matvec(I, v):
+    """Constant 3x3 matrix times component-first vectors (3, ...)."""
+    return np.array([I[r, 0] * v[0] + I[r, 1] * v[1] + I[r, 2] * v[2] for r in range(3)])
+
+
+@dataclasses.dataclass
+class LegReactions:
+    """Joint reactions of the legs for a batch of N samples (world coordinates).
+
+    Attributes
+    ----------
+    tau : (N, 6) N, actuator forces (positive extends the leg).
+    f_B : (N, 6, 3) N, force each leg exerts on the platform at B_i.
+    f_A : (N, 6, 3) N, force the base exerts on each leg at A_i.
+    universal_torque : (N, 6) N m, U-joint reaction torque on the leg along
+        ``n_i = u1 x u2`` (the normal to both joint axes).
+    n : (N, 6, 3) the unit vectors n_i.
+    """
+
+    tau: np.ndarray
+    f_B: np.ndarray
+    f_A: np.ndarray
+    universal_torque: np.ndarray
+    n: np.ndarray
+
+
+class ClosedFormModel:
+    """Closed-form Newton-Euler model (paper Eqs. 1-16), numpy only, independent of Drake.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Uses ``scenario.geometry()``, the lower/upper link masses, inertias and
+        centre-of-mass offsets, the platform and payload inertias and
+        ``gravity_m_s2``.
+
+    Notes
+    -----
+    Pose ``X = [x, y, z, roll, pitch, yaw]``, twist ``V = [v_WC_W, w_WP_W]``,
+    ``Vdot = [a_WC_W, alpha_WP_W]``; wrenches ``[F, n about C]`` in world.
+    See the module docstring for the derivation.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.geometry: kin.Geometry = scenario.geometry()
+        g = self.geometry
+        lo, up = scenario.lower_link, scenario.upper_link
+        self.m1, self.c1 = float(lo.mass_kg), float(lo.com_offset_m)
+        self.m2, self.c2 = float(up.mass_kg), float(up.com_offset_m)
+        # Both links rotate together: their central inertias in the link frame add.
+        self.I_links_L = inertia_matrix(lo.inertia_kg_m2) + inertia_matrix(up.inertia_kg_m2)
+        self.gravity_W = np.asarray(scenario.gravity_m_s2, float)
+        pl = scenario.payload
+        m_p, m_l = float(scenario.platform.mass_kg), float(pl.mass_kg)
+        r_l = np.asarray(pl.com_m, float)
+        self.mass = m_p + m_l
+        self.p_PoPcm_P = m_l * r_l / self.mass  # centre of mass of platform + payload, in P
+        I_l = inertia_matrix(pl.inertia_kg_m2) if m_l > 0 else np.zeros((3, 3))
+        self.I_C_P = (inertia_matrix(scenario.platform.inertia_kg_m2) + I_l
+                      + m_l * (r_l @ r_l * np.eye(3) - np.outer(r_l, r_l)))
+        self._p_WA = g.p_WA.T[:, None, :].copy()  # (3, 1, 6)
+        self._p_PB = g.p_PB.copy()
+        self._u1 = kin.universal_joint_frames(g)[:, :, 0].T[:, None, :].copy()  # (3, 1, 6)
+
+    # ------------------------------------------------------------------
+    @staticmethod
+    def _batch(a, name: str, n: int | None = None):
+        a = np.asarray(a, dtype=float)
+        single = a.ndim == 1
+        a2 = np.atleast_2d(a)
+        if a2.ndim != 2 or a2.shape[1] != 6:
+            raise ValueError(f"{name} must have shape (6,) or (N, 6); got {a.shape}")
+        if n is not None and a2.shape[0] != n:
+            if a2.shape[0] == 1:
+                a2 = np.broadcast_to(a2, (n, 6))
+            else:
+                raise ValueError(f"{name} has {a2.shape[0]} samples, expected {n} (like the pose X)")
+        if not np.all(np.isfinite(a2)):
+            raise ValueError(f"{name} contains NaN or infinite values")
+        return a2, single
+
+    def _q(self, X, V, Vdot, want_detail=False):
+        """Q(X, V, Vdot) (N, 6) with ``J^T tau + wrench = Q``, J^T (N, 6, 6), and leg data."""
+        g = self.gravity_W
+        R = kin.rpy_to_rotation(X[:, 3:])  # (N, 3, 3)
+        r_B = np.einsum("nij,kj->ink", R, self._p_PB)  # (3, N, 6)
+        v = V[:, :3].T[:, :, None]
+        w = V[:, 3:].T[:, :, None]
+        a = Vdot[:, :3].T[:, :, None]
+        al = Vdot[:, 3:].T[:, :, None]
+        L = X[:, :3].T[:, :, None] + r_B - self._p_WA
+        l = np.sqrt(_dot(L, L))
+        s = L / l
+        w_rB = _cross(w, r_B)
+        v_B = v + w_rB
+        a_B = a + _cross(al, r_B) + _cross(w, w_rB)
+        ld = _dot(s, v_B)
+        sd = (v_B - ld * s) / l
+        u1 = self._u1
+        su1 = _dot(s, u1)
+        cq1 = np.sqrt(1.0 - su1 * su1)
+        n = (s - su1 * u1) / cq1
+        u2 = _cross(s, u1) / cq1
+        w_perp = _cross(s, sd)
+        wL = w_perp - (_dot(n, w_perp) / cq1) * s
+        q0d = _dot(wL, u1)
+        q1d = _dot(wL, u2)
+        al_perp = _cross(s, (a_B - 2.0 * ld * sd) / l - _cross(wL, sd))
+        alL = al_perp + ((q0d * q1d - _dot(n, al_perp)) / cq1) * s
+        ldd = _dot(s, a_B) + l * _dot(sd, sd)
+        sdd = (a_B - ldd * s - 2.0 * ld * sd) / l
+        a1 = self.c1 * sdd
+        a2 = a_B - self.c2 * sdd
+        # Rotational part of D in the link frame [u2 x s, u2, s].
+        xL = _cross(u2, s)
+        w_loc = np.array([_dot(wL, xL), _dot(wL, u2), _dot(wL, s)])
+        al_loc = np.array([_dot(alL, xL), _dot(alL, u2), _dot(alL, s)])
+        I = self.I_links_L
+        h_loc = _matvec(I, al_loc) + _cross(w_loc, _matvec(I, w_loc))
+        D = xL * h_loc[0] + u2 * h_loc[1] + s * h_loc[2]
+        D = D + (self.m1 * self.c1) * _cross(s, a1) + (self.m2 * (l - self.c2)) * _cross(s, a2)
+        gW = g[:, None, None]
+        G_A = (self.m1 * self.c1 + self.m2 * (l - self.c2)) * _cross(s, gW)
+        DG = D - G_A
+        t = _dot(s, DG) / cq1
+        m_vec = (t * n - DG) / l  # = s x f_B
+        f_perp = _cross(m_vec, s)
+        b = (self.m2 * _dot(gW - a2, s)) * s + f_perp  # f_B = tau s + b
+        # Platform (+ payload) Newton-Euler about C.
+        r = np.einsum("nij,j->in", R, self.p_PoPcm_P)  # (3, N)
+        I_W = np.einsum("nij,jk,nlk->nil", R, self.I_C_P, R)
+        v0, w0, a0, al0 = v[..., 0], w[..., 0], a[..., 0], al[..., 0]
+        m = self.mass
+        F_in = m * (a0 + _cross(al0, r) + _cross(w0, _cross(w0, r)))
+        Iw = np.einsum("nij,jn->in", I_W, w0)
+        N_in = np.einsum("nij,jn->in", I_W, al0) + _cross(w0, Iw) + m * _cross(r, a0)
+        Q_F = F_in - m * g[:, None] - b.sum(axis=-1)
+        Q_N = N_in - m * _cross(r, g[:, None]) - _cross(r_B, b).sum(axis=-1)
+        Q = np.concatenate([Q_F, Q_N], axis=0).T  # (N, 6)
+        JT = np.concatenate([s, _cross(r_B, s)], axis=0).transpose(1, 0, 2)  # (N, 6, 6): columns legs
+        if not want_detail:
+            return Q, JT, None
+        detail = dict(s=s, b=b, n=n, t=t, m_leg_a=self.m1 * a1 + self.m2 * a2)
+        return Q, JT, detail
+
+    # ------------------------------------------------------------------
+    def actuator_forces(self, X, V, Vdot, wrench_W=None) -> np.ndarray:
+        """Leg forces tau (N) realising the motion; shapes (N,6)->(N,6), (6,)->(6,).
+
+        Parameters
+        ----------
+        X : (N, 6) or (6,) poses [m, rad].
+        V : twists [v_WC_W, w_WP_W] (m/s, rad/s), same shape as X (or (6,) broadcast).
+        Vdot : their time derivatives [a_WC_W, alpha_WP_W] (m/s^2, rad/s^2).
+        wrench_W : external wrench ``[F_d, n_d about C]`` on the platform in world
+            (N, N m), (N, 6) or (6,); default zero (the paper's wind load).
+
+        Returns
+        -------
+        tau : (N, 6) or (6,) N, positive extends the leg.
+        """
+        X2, single = self._batch(X, "X")
+        n = X2.shape[0]
+        V2, _ = self._batch(V, "V", n)
+        A2, _ = self._batch(Vdot, "Vdot", n)
+        Q, JT, _ = self._q(X2, V2, A2)
+        if wrench_W is not None:
+            W2, _ = self._batch(wrench_W, "wrench_W", n)
+            Q = Q - W2
+        tau = np.linalg.solve(JT, Q[..., None])[..., 0]
+        return tau[0] if single else tau
+
+    def leg_reactions(self, X, V, Vdot, wrench_W=None) -> LegReactions:
+        """Actuator forces plus the joint reaction forces of every leg (see :class:`LegReactions`).
+
+        Always batched: returns arrays with a leading N (N = 1 for a single sample).
+        """
+        X2, _ = self._batch(X, "X")
+        n = X2.shape[0]
+        V2, _ = self._batch(V, "V", n)
+        A2, _ = self._batch(Vdot, "Vdot", n)
+        Q, JT, d = self._q(X2, V2, A2, want_detail=True)
+        if wrench_W is not None:
+            Q = Q - self._batch(wrench_W, "wrench_W", n)[0]
+        tau = np.linalg.solve(JT, Q[..., None])[..., 0]
+        f_B = tau * d["s"] + d["b"]  # (3, N, 6)
+        f_A = f_B + d["m_leg_a"] - (self.m1 + self.m2) * self.gravity_W[:, None, None]
+        return LegReactions(tau=tau, f_B=f_B.transpose(1, 2, 0), f_A=f_A.transpose(1, 2, 0),
+                            universal_torque=d["t"], n=d["n"].transpose(1, 2, 0))
+
+    def task_space_terms(self, X, V) -> tuple[np.ndarray, np.ndarray]:
+        """(M, h) with M(X) Vdot + h(X, V) = J(X)^T tau + wrench_W; h = C(X,V) V + G(X).
+
+        Shapes (N,6,6), (N,6) (unbatched (6,6), (6,) for a single pose). M is
+        obtained exactly from the affine map Vdot -> Q by evaluating it for
+        Vdot = 0 and the six unit accelerations in one batched call.
+        """
+        X2, single = self._batch(X, "X")
+        n = X2.shape[0]
+        V2, _ = self._batch(V, "V", n)
+        A = np.concatenate([np.zeros((1, 6)), np.eye(6)])  # (7, 6)
+        Xr = np.repeat(X2, 7, axis=0)
+        Vr = np.repeat(V2, 7, axis=0)
+        Ar = np.tile(A, (n, 1))
+        Q, _, _ = self._q(Xr, Vr, Ar)
+        Q = Q.reshape(n, 7, 6)
+        h = Q[:, 0]
+        M = (Q[:, 1:] - h[:, None, :]).transpose(0, 2, 1)  # M[:, :, j] = Q(e_j) - h
+        return (M[0], h[0]) if single else (M, h)
+
+    def jacobian_transpose(self, X) -> np.ndarray:
+        """J(X)^T, (N, 6, 6) or (6, 6): maps leg forces to the wrench on the platform about C."""
+        J = kin.jacobian(self.geometry, X)
+        return np.swapaxes(J, -1, -2)
