@@ -1,0 +1,886 @@
+"""Design-space sweeps: grids or seeded random samples, run in chunks, resumable.
+
+A sweep varies *parameters* (:data:`PARAMETERS`): the platform pose relative
+to the home pose (``roll_deg``, ``pitch_deg``, ``yaw_deg``, ``x_offset_m`` ...)
+and scenario fields (``leg_stiffness_n_per_m``, ``payload_mass_kg``,
+``base_radius_m`` ...). Each sample is evaluated by *metrics*
+(:data:`METRICS`, plug-in objects with ``columns`` and ``evaluate``), and the
+results, with their inputs and a ``status`` / ``reason`` per sample, are
+written to one CSV file.
+
+Execution
+---------
+The sample table is cut into chunks of ``chunk_size`` rows (scenario grid
+parameters vary slowest, so the poses of one scenario are contiguous). A chunk is a picklable :class:`ChunkTask` (base
+scenario, parameter rows, metrics); whoever runs it builds the plant once per
+scenario group and keeps it for later chunks (a per-process cache), so each
+worker builds its own plant. Chunks run
+
+* in this process (``workers=1``),
+* in ``workers`` local processes (``concurrent.futures`` with ``spawn``), or
+* on an existing ``dask.distributed`` cluster (``scheduler="tcp://host:port"``).
+
+Workers return CSV rows; the calling process writes each finished chunk
+atomically to ``<out>.parts/chunk-<index>-<hash>.csv``. The hash covers the
+sweep's fingerprint (base scenario, parameters, metrics, package version)
+and the chunk's rows, so a rerun of the same sweep after an interruption finds
+the finished chunks and computes only the others; a different sweep with the
+same ``--out`` is refused. The merge writes ``<out>`` atomically and removes
+the parts folder.
+
+Floats are written with ``repr`` (shortest round-trip form), so a CSV read back
+gives the computed doubles exactly and two runs can be compared byte for byte.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import dataclasses
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import sys
+import time
+from collections import OrderedDict
+from pathlib import Path
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from antenna_drake import kinematics as kin
+from antenna_drake.io import OutputExistsError, atomic_write_json, atomic_write_text
+from antenna_drake.scenario import Scenario, ScenarioError, validate_scenario
+
+
+class SweepSpecError(ValueError):
+    """A sweep specification outside its allowed range; the message names the option."""
+
+
+# ----------------------------------------------------------------------
+# Parameters
+# ----------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """One sweepable quantity.
+
+    ``kind`` is ``"pose"`` (an offset from the scenario's home pose; the
+    scenario and its plant stay the same) or ``"scenario"`` (a scenario field,
+    changed with :func:`dataclasses.replace`).
+    """
+
+    name: str
+    kind: str
+    lo: float
+    hi: float
+    lo_open: bool
+    description: str
+
+    def range_text(self) -> str:
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {self.hi:g}]"
+
+    def contains(self, v: float) -> bool:
+        return math.isfinite(v) and (v > self.lo if self.lo_open else v >= self.lo) and v <= self.hi
+
+
+def _p(name, kind, lo, hi, lo_open, description):
+    return Parameter(name, kind, float(lo), float(hi), lo_open, description)
+
+
+#: Known parameters by name. Pose parameters are offsets from the home pose.
+PARAMETERS: dict[str, Parameter] = {p.name: p for p in [
+    _p("x_offset_m", "pose", -0.5, 0.5, False, "platform centre x offset from home, m"),
+    _p("y_offset_m", "pose", -0.5, 0.5, False, "platform centre y offset from home, m"),
+    _p("z_offset_m", "pose", -0.5, 0.5, False, "platform centre z offset from home, m"),
+    _p("roll_deg", "pose", -80, 80, False, "roll about world x (Eq. 22), deg"),
+    _p("pitch_deg", "pose", -80, 80, False, "pitch about world y (Eq. 22), deg"),
+    _p("yaw_deg", "pose", -90, 90, False, "yaw about world z (Eq. 22), deg"),
+    _p("leg_stiffness_n_per_m", "scenario", 0, 1e12, True, "axial stiffness of each leg, N/m"),
+    _p("leg_damping_n_s_per_m", "scenario", 0, 1e9, False, "axial viscous damping of each leg, N s/m"),
+    _p("payload_mass_kg", "scenario", 0, 1e5, False,
+       "payload mass, kg (the payload inertia is scaled with it; a payload of zero mass becomes a point mass)"),
+    _p("payload_com_z_m", "scenario", -5, 5, False, "payload centre of mass z in the platform frame, m"),
+    _p("base_radius_m", "scenario", 0, 10, True, "radius of the base joint circle, m"),
+    _p("platform_radius_m", "scenario", 0, 10, True, "radius of the platform joint circle, m"),
+    _p("platform_joint_z_m", "scenario", -2, 2, False, "height of the platform joints in P, m"),
+    _p("home_height_m", "scenario", 0, 10, True, "height of C above the base at home, m"),
+    _p("bushing_stiffness_n_per_m", "scenario", 0, 1e14, True, "closure bushing force stiffness, N/m"),
+]}
+
+_POSE_ORDER = ["x_offset_m", "y_offset_m", "z_offset_m", "roll_deg", "pitch_deg", "yaw_deg"]
+
+
+def _require_parameter(name: str, option: str) -> Parameter:
+    if name not in PARAMETERS:
+        raise SweepSpecError(
+            f"{option}: unknown parameter '{name}'; known parameters: {', '.join(PARAMETERS)}"
+        )
+    return PARAMETERS[name]
+
+
+def apply_parameters(scenario: Scenario, values: dict[str, float]) -> Scenario:
+    """A copy of ``scenario`` with the scenario parameters in ``values`` applied (validated).
+
+    Pose parameters in ``values`` are ignored here (see :func:`sample_poses`).
+    Changing the geometry or the bushings clears ``model.sdf_url`` so the
+    plant is generated from the modified scenario. Raises
+    :class:`~antenna_drake.scenario.ScenarioError` naming the field.
+    """
+    s = scenario
+    v = {k: float(x) for k, x in values.items() if PARAMETERS[k].kind == "scenario"}
+    if not v:
+        return s
+    regenerate_model = False
+    if "leg_stiffness_n_per_m" in v or "leg_damping_n_s_per_m" in v:
+        s = dataclasses.replace(s, legs=dataclasses.replace(
+            s.legs,
+            stiffness_n_per_m=v.get("leg_stiffness_n_per_m", s.legs.stiffness_n_per_m),
+            damping_n_s_per_m=v.get("leg_damping_n_s_per_m", s.legs.damping_n_s_per_m)))
+    if "payload_mass_kg" in v or "payload_com_z_m" in v:
+        pl = s.payload
+        mass = v.get("payload_mass_kg", pl.mass_kg)
+        inertia = list(pl.inertia_kg_m2)
+        if pl.mass_kg > 0:
+            inertia = [x * mass / pl.mass_kg for x in inertia]  # same radii of gyration
+        else:
+            inertia = [0.0] * 6  # point mass
+        com = list(pl.com_m)
+        com[2] = v.get("payload_com_z_m", com[2])
+        s = dataclasses.replace(s, payload=dataclasses.replace(pl, mass_kg=mass, inertia_kg_m2=inertia, com_m=com))
+    layout_keys = {"base_radius_m", "platform_radius_m", "platform_joint_z_m"}
+    if layout_keys & v.keys():
+        if s.layout.base_joints_m and "base_radius_m" in v or s.layout.platform_joints_m and (
+                {"platform_radius_m", "platform_joint_z_m"} & v.keys()):
+            raise ScenarioError(
+                "layout: the scenario gives explicit joint coordinates (layout.base_joints_m / "
+                "layout.platform_joints_m); the radius parameters apply only to the circle layout")
+        s = dataclasses.replace(s, layout=dataclasses.replace(
+            s.layout, **{k: v[k] for k in layout_keys & v.keys()}))
+        regenerate_model = True
+    if "home_height_m" in v:
+        s = dataclasses.replace(s, home_height_m=v["home_height_m"])
+        regenerate_model = True
+    if "bushing_stiffness_n_per_m" in v:
+        s = dataclasses.replace(s, bushing=dataclasses.replace(
+            s.bushing, force_stiffness_n_per_m=v["bushing_stiffness_n_per_m"]))
+        regenerate_model = True
+    if regenerate_model:
+        s = dataclasses.replace(s, model=dataclasses.replace(s.model, sdf_url=""))
+    validate_scenario(s)
+    return s
+
+
+def sample_poses(scenario: Scenario, names: Sequence[str], rows: np.ndarray) -> np.ndarray:
+    """Poses X (n, 6) [m, rad]: the scenario's home pose plus the pose parameters of ``rows`` (n, P)."""
+    rows = np.atleast_2d(np.asarray(rows, float))
+    X = np.tile(scenario.home_pose, (rows.shape[0], 1))
+    for j, name in enumerate(names):
+        if PARAMETERS[name].kind != "pose":
+            continue
+        k = _POSE_ORDER.index(name)
+        X[:, k] += np.radians(rows[:, j]) if name.endswith("_deg") else rows[:, j]
+    return X
+
+
+# ----------------------------------------------------------------------
+# Sample specification
+# ----------------------------------------------------------------------
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+MAX_SAMPLES = 10_000_000
+
+
+@dataclasses.dataclass(frozen=True)
+class GridAxis:
+    """``count`` values from ``start`` to ``stop`` inclusive (``numpy.linspace``)."""
+
+    name: str
+    start: float
+    stop: float
+    count: int
+
+    def values(self) -> np.ndarray:
+        return np.linspace(self.start, self.stop, self.count)
+
+
+@dataclasses.dataclass(frozen=True)
+class RandomAxis:
+    """Uniform samples in [lo, hi]."""
+
+    name: str
+    lo: float
+    hi: float
+
+
+def _split_option(text: str, option: str, fmt: str, nparts: int) -> tuple[str, list[str]]:
+    if "=" not in text:
+        raise SweepSpecError(f"{option} '{text}': expected {fmt}")
+    name, rng = text.split("=", 1)
+    name = name.strip()
+    parts = rng.split(":")
+    if len(parts) != nparts:
+        raise SweepSpecError(f"{option} '{text}': expected {fmt}")
+    return name, parts
+
+
+def _number(text: str, what: str) -> float:
+    t = text.strip()
+    if not re.fullmatch(_NUMBER, t):
+        raise SweepSpecError(f"{what} must be a finite number; got '{text}'")
+    return float(t)
+
+
+def parse_grid(text: str, option: str = "--grid") -> GridAxis:
+    """``name=start:stop:count`` -> :class:`GridAxis` (validated against :data:`PARAMETERS`)."""
+    fmt = "NAME=START:STOP:COUNT, e.g. roll_deg=-20:20:9"
+    name, (a, b, c) = _split_option(text, option, fmt, 3)
+    par = _require_parameter(name, option)
+    start, stop = _number(a, f"{option} {name} start"), _number(b, f"{option} {name} stop")
+    if not re.fullmatch(r"\+?\d+", c.strip()):
+        raise SweepSpecError(f"{option} {name}: COUNT must be a whole number >= 1; got '{c}'")
+    count = int(c)
+    if count < 1:
+        raise SweepSpecError(f"{option} {name}: COUNT = {count} must be >= 1")
+    if count == 1 and start != stop:
+        raise SweepSpecError(f"{option} {name}: COUNT = 1 needs START == STOP (got {start:g} and {stop:g})")
+    for label, val in (("start", start), ("stop", stop)):
+        if not par.contains(val):
+            raise SweepSpecError(
+                f"{option} {name} {label} = {val:g} is outside the allowed range {par.range_text()} "
+                f"({par.description})")
+    return GridAxis(name, start, stop, count)
+
+
+def parse_random(text: str, option: str = "--random") -> RandomAxis:
+    """``name=lo:hi`` -> :class:`RandomAxis` (validated against :data:`PARAMETERS`)."""
+    name, (a, b) = _split_option(text, option, "NAME=LO:HI, e.g. payload_mass_kg=0:2000", 2)
+    par = _require_parameter(name, option)
+    lo, hi = _number(a, f"{option} {name} lo"), _number(b, f"{option} {name} hi")
+    if not lo < hi:
+        raise SweepSpecError(f"{option} {name}: LO = {lo:g} must be < HI = {hi:g}")
+    for label, val in (("lo", lo), ("hi", hi)):
+        if not par.contains(val):
+            raise SweepSpecError(
+                f"{option} {name} {label} = {val:g} is outside the allowed range {par.range_text()} "
+                f"({par.description})")
+    return RandomAxis(name, lo, hi)
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """Which samples a sweep evaluates.
+
+    The sample set is the Cartesian product of the grid axes and, when random
+    axes are given, ``samples`` seeded uniform draws of them (so the product
+    has ``prod(counts) * samples`` rows). Scenario grid axes vary slowest (so
+    the samples of one scenario are contiguous), then the pose grid axes in the
+    order given, then the random draws.
+    """
+
+    grids: tuple[GridAxis, ...] = ()
+    randoms: tuple[RandomAxis, ...] = ()
+    samples: int = 0
+    seed: int = 0
+
+    def __post_init__(self):
+        names = [a.name for a in self.grids] + [a.name for a in self.randoms]
+        for n in names:
+            _require_parameter(n, "--grid" if n in [a.name for a in self.grids] else "--random")
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise SweepSpecError(f"--grid/--random: parameter '{dup[0]}' is given more than once")
+        if not names:
+            raise SweepSpecError("--grid/--random: give at least one parameter to sweep")
+        if self.randoms and self.samples < 1:
+            raise SweepSpecError(f"--samples = {self.samples} must be >= 1 with --random (allowed range [1, {MAX_SAMPLES}])")
+        if not self.randoms and self.samples:
+            raise SweepSpecError("--samples is only meaningful with --random NAME=LO:HI")
+        if not (0 <= int(self.seed) < 2**63):
+            raise SweepSpecError(f"--seed = {self.seed} is outside the allowed range [0, 2^63)")
+        n = self.num_samples
+        if n > MAX_SAMPLES:
+            raise SweepSpecError(f"the sweep has {n} samples; at most {MAX_SAMPLES} are allowed (reduce the counts)")
+
+    @property
+    def num_samples(self) -> int:
+        n = math.prod(a.count for a in self.grids)
+        return n * (self.samples if self.randoms else 1)
+
+    @property
+    def names(self) -> list[str]:
+        """Column order of :meth:`table`: scenario parameters first, then pose parameters."""
+        axes = [a.name for a in self.grids] + [a.name for a in self.randoms]
+        return sorted(axes, key=lambda n: (PARAMETERS[n].kind != "scenario", axes.index(n)))
+
+    def table(self) -> np.ndarray:
+        """The samples, shape (num_samples, len(names)), one column per :attr:`names` entry."""
+        grid_names = [a.name for a in self.grids]
+        grid_vals = [a.values() for a in self.grids]
+        if self.randoms:
+            rng = np.random.default_rng(self.seed)
+            lo = np.array([a.lo for a in self.randoms])
+            hi = np.array([a.hi for a in self.randoms])
+            draws = lo + (hi - lo) * rng.random((self.samples, len(self.randoms)))
+        else:
+            draws = np.zeros((1, 0))
+        # Scenario grid axes outermost, then pose grid axes, then the random draws.
+        order = sorted(range(len(grid_names)), key=lambda i: (PARAMETERS[grid_names[i]].kind != "scenario", i))
+        cols_grid = [grid_names[i] for i in order]
+        mesh = np.meshgrid(*[grid_vals[i] for i in order], indexing="ij") if order else []
+        G = np.stack([m.ravel() for m in mesh], axis=1) if order else np.zeros((1, 0))
+        full = np.concatenate([np.repeat(G, draws.shape[0], axis=0), np.tile(draws, (G.shape[0], 1))], axis=1)
+        cols = cols_grid + [a.name for a in self.randoms]
+        idx = [cols.index(n) for n in self.names]
+        table = full[:, idx]
+        return table
+
+
+def make_spec(grids: Iterable[str] = (), randoms: Iterable[str] = (), samples: int = 0, seed: int = 0) -> SweepSpec:
+    """A :class:`SweepSpec` from command-line style strings (``name=start:stop:count``, ``name=lo:hi``)."""
+    return SweepSpec(tuple(parse_grid(g) for g in grids), tuple(parse_random(r) for r in randoms),
+                     int(samples), int(seed))
+
+
+# ----------------------------------------------------------------------
+# Metrics
+# ----------------------------------------------------------------------
+class GroupContext:
+    """What a worker knows about one scenario group: the scenario, its geometry and a cache.
+
+    Metrics keep expensive objects (a built plant, an analyser) in
+    :attr:`cache`, so a worker builds them once per scenario and reuses them
+    for every chunk of that scenario it runs.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = scenario
+        self.geometry = scenario.geometry()
+        self.cache: dict = {}
+
+
+class Metric:
+    """Base class of a per-sample metric (a picklable plug-in).
+
+    Subclasses set :attr:`name` and :attr:`columns` and implement
+    :meth:`evaluate`, which gets the feasible poses of one scenario group at a
+    time and returns one array of shape (n,) per column (NaN where a value does
+    not exist). A metric that raises marks those samples ``status = error``
+    with the message as ``reason``; the sweep goes on.
+    """
+
+    name: str = "metric"
+    columns: tuple[str, ...] = ()
+
+    def evaluate(self, ctx: GroupContext, X: np.ndarray) -> dict[str, np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
+
+    def config(self) -> dict:
+        """Settings that change the results (part of the sweep fingerprint)."""
+        return {k: v for k, v in vars(self).items() if not k.startswith("_")}
+
+
+class KinematicsMetric(Metric):
+    """Leg lengths and the dimensionless Jacobian condition number (always evaluated)."""
+
+    name = "kinematics"
+    columns = ("leg_length_min_m", "leg_length_max_m", "jacobian_condition")
+
+    def evaluate(self, ctx, X):
+        L = kin.leg_lengths(ctx.geometry, X)
+        return {"leg_length_min_m": L.min(axis=1), "leg_length_max_m": L.max(axis=1),
+                "jacobian_condition": np.atleast_1d(kin.jacobian_condition(ctx.geometry, X))}
+
+
+def _closed_form(ctx: GroupContext):
+    if "closed_form" not in ctx.cache:
+        from antenna_drake.closed_form import ClosedFormModel
+
+        ctx.cache["closed_form"] = ClosedFormModel(ctx.scenario)
+    return ctx.cache["closed_form"]
+
+
+class StaticForcesMetric(Metric):
+    """Actuator forces holding the platform (and payload) still under gravity.
+
+    From the closed-form Newton-Euler model (:class:`~antenna_drake.closed_form.ClosedFormModel`,
+    link masses included), V = Vdot = 0. Columns in N, positive extends the leg:
+    the largest compression (``static_force_min_n``), the largest tension
+    (``static_force_max_n``) and the largest magnitude over the six legs.
+    """
+
+    name = "static_forces"
+    columns = ("static_force_min_n", "static_force_max_n", "static_force_max_abs_n")
+
+    def evaluate(self, ctx, X):
+        Z = np.zeros_like(X)
+        tau = _closed_form(ctx).actuator_forces(X, Z, Z)
+        return {"static_force_min_n": tau.min(axis=1), "static_force_max_n": tau.max(axis=1),
+                "static_force_max_abs_n": np.abs(tau).max(axis=1)}
+
+
+class DynamicForcesMetric(Metric):
+    """Largest actuator force while swinging through the sample pose.
+
+    The platform passes the pose rotating about the world x axis (roll) or y
+    axis (pitch), in either sense, with angular rate ``swing_rate_deg_s`` and,
+    independently signed, angular acceleration ``swing_accel_deg_s2`` (8
+    cases per pose, evaluated in one batched closed-form call, gravity
+    included). Column ``dynamic_force_max_abs_n`` (N): the largest magnitude
+    over legs and cases; ``dynamic_force_increase_n``: its excess over the
+    static value (N).
+    """
+
+    name = "dynamic_forces"
+    columns = ("dynamic_force_max_abs_n", "dynamic_force_increase_n")
+
+    def __init__(self, swing_rate_deg_s: float = 20.0, swing_accel_deg_s2: float = 40.0):
+        for nm, v in (("swing_rate_deg_s", swing_rate_deg_s), ("swing_accel_deg_s2", swing_accel_deg_s2)):
+            if not (math.isfinite(v) and 0 <= v <= 3600):
+                raise SweepSpecError(f"--{nm.replace('_', '-')} = {v:g} is outside the allowed range [0, 3600]")
+        self.swing_rate_deg_s = float(swing_rate_deg_s)
+        self.swing_accel_deg_s2 = float(swing_accel_deg_s2)
+
+    def evaluate(self, ctx, X):
+        n = X.shape[0]
+        w, a = math.radians(self.swing_rate_deg_s), math.radians(self.swing_accel_deg_s2)
+        cases_V, cases_A = [], []
+        for axis in (3, 4):
+            for sw in (1.0, -1.0):
+                for sa in (1.0, -1.0):
+                    V = np.zeros(6)
+                    A = np.zeros(6)
+                    V[axis], A[axis] = sw * w, sa * a
+                    cases_V.append(V)
+                    cases_A.append(A)
+        k = len(cases_V)
+        Xr = np.repeat(X, k, axis=0)
+        Vr = np.tile(np.array(cases_V), (n, 1))
+        Ar = np.tile(np.array(cases_A), (n, 1))
+        model = _closed_form(ctx)
+        dyn = np.abs(model.actuator_forces(Xr, Vr, Ar)).reshape(n, k * 6).max(axis=1)
+        Z = np.zeros_like(X)
+        stat = np.abs(model.actuator_forces(X, Z, Z)).max(axis=1)
+        return {"dynamic_force_max_abs_n": dyn, "dynamic_force_increase_n": dyn - stat}
+
+
+#: Metric classes by name (more are registered below when their modules exist).
+METRICS: dict[str, type] = {"kinematics": KinematicsMetric, "static_forces": StaticForcesMetric,
+                            "dynamic_forces": DynamicForcesMetric}
+DEFAULT_METRICS: tuple[str, ...] = ("kinematics",)
+
+
+def make_metrics(names: Iterable[str], settings: dict[str, dict] | None = None) -> list[Metric]:
+    """Metric objects for ``names`` (``kinematics`` is always first).
+
+    ``settings`` maps a metric name to keyword arguments of its class
+    (e.g. ``{"dynamic_forces": {"swing_rate_deg_s": 10.0}}``).
+    """
+    names = list(dict.fromkeys(["kinematics", *names]))
+    settings = settings or {}
+    for n in [*names, *settings]:
+        if n not in METRICS:
+            raise SweepSpecError(f"--metrics: unknown metric '{n}'; known metrics: {', '.join(METRICS)}")
+    return [METRICS[n](**settings.get(n, {})) for n in names]
+
+
+# ----------------------------------------------------------------------
+# Chunks
+# ----------------------------------------------------------------------
+@dataclasses.dataclass
+class ChunkTask:
+    """Everything a worker needs for one chunk (picklable)."""
+
+    index: int
+    chunk_id: str
+    scenario: Scenario
+    names: tuple[str, ...]
+    sample_index: np.ndarray  # (n,) int
+    rows: np.ndarray  # (n, P)
+    metrics: tuple  # Metric objects
+
+
+@dataclasses.dataclass
+class ChunkResult:
+    index: int
+    chunk_id: str
+    csv_rows: str  # CSV text without header
+    status_counts: dict
+    compute_time_s: float
+
+
+def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]:
+    cols = ["sample_index", *names, "status", "reason"]
+    for m in metrics:
+        cols.extend(m.columns)
+    return cols
+
+
+def _fmt(v) -> str:
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    return repr(float(v))
+
+
+_GROUP_CACHE: "OrderedDict[str, GroupContext]" = OrderedDict()
+_GROUP_CACHE_SIZE = 4
+#: Counts scenario groups built in this process (for tests and benchmarks).
+GROUP_BUILDS = {"count": 0}
+
+
+def _group_context(scenario: Scenario, key: str) -> GroupContext:
+    ctx = _GROUP_CACHE.get(key)
+    if ctx is None:
+        ctx = GroupContext(scenario)
+        GROUP_BUILDS["count"] += 1
+        _GROUP_CACHE[key] = ctx
+        while len(_GROUP_CACHE) > _GROUP_CACHE_SIZE:
+            _GROUP_CACHE.popitem(last=False)
+    else:
+        _GROUP_CACHE.move_to_end(key)
+    return ctx
+
+
+def run_chunk(task: ChunkTask) -> ChunkResult:
+    """Evaluate one chunk (runs on a worker). Never raises for a bad sample."""
+    t0 = time.perf_counter()
+    names = list(task.names)
+    n = task.rows.shape[0]
+    cols = result_columns(names, task.metrics)
+    metric_cols = cols[len(names) + 3:]
+    values = {c: np.full(n, np.nan) for c in metric_cols}
+    status = np.array(["ok"] * n, dtype=object)
+    reason = np.array([""] * n, dtype=object)
+    scen_j = [j for j, nm in enumerate(names) if PARAMETERS[nm].kind == "scenario"]
+    keys = [tuple(task.rows[i, scen_j]) for i in range(n)]
+    for key in dict.fromkeys(keys):
+        rows_i = np.array([i for i in range(n) if keys[i] == key])
+        params = {names[j]: key[k] for k, j in enumerate(scen_j)}
+        try:
+            scenario = apply_parameters(task.scenario, params)
+            ctx = _group_context(scenario, task.chunk_id.split("-")[0] + repr(sorted(params.items())))
+        except (ScenarioError, ValueError) as e:
+            status[rows_i] = "invalid"
+            reason[rows_i] = f"scenario: {e}"
+            continue
+        X = sample_poses(scenario, names, task.rows[rows_i])
+        rep = kin.check_workspace(ctx.geometry, X)
+        for k in np.flatnonzero(~rep.feasible):
+            status[rows_i[k]] = "infeasible"
+            reason[rows_i[k]] = rep.describe(int(k))
+        for m in task.metrics:
+            live = rows_i[status[rows_i] == "ok"] if m.name != "kinematics" else rows_i
+            if live.size == 0:
+                continue
+            Xl = X[np.searchsorted(rows_i, live)]
+            try:
+                out = m.evaluate(ctx, Xl)
+                for c in m.columns:
+                    values[c][live] = np.broadcast_to(np.asarray(out[c], float), (live.size,))
+            except Exception as e:  # one metric failing must not stop the sweep
+                msg = f"{m.name}: {type(e).__name__}: {e}".replace("\n", " ")
+                for i in live:
+                    status[i] = "error"
+                    reason[i] = msg if not reason[i] else f"{reason[i]}; {msg}"
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    for i in range(n):
+        w.writerow([_fmt(int(task.sample_index[i])), *[_fmt(x) for x in task.rows[i]], status[i], reason[i],
+                    *[_fmt(values[c][i]) for c in metric_cols]])
+    counts = {s: int(np.sum(status == s)) for s in ("ok", "infeasible", "invalid", "error")}
+    return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0)
+
+
+def _fingerprint(scenario: Scenario, names: Sequence[str], metrics: Sequence[Metric]) -> str:
+    from antenna_drake import __version__
+    from antenna_drake.scenario import scenario_to_yaml
+
+    doc = json.dumps({
+        "version": __version__,
+        "scenario": scenario_to_yaml(scenario),
+        "names": list(names),
+        "metrics": [[type(m).__module__, type(m).__qualname__, m.config()] for m in metrics],
+    }, sort_keys=True, default=repr)
+    return hashlib.sha256(doc.encode()).hexdigest()
+
+
+def make_chunks(num_samples: int, chunk_size: int) -> list[tuple[int, int]]:
+    """Row ranges [start, stop) of the chunks, ``chunk_size`` rows each (the last may be shorter).
+
+    A chunk may hold several scenario groups; a worker builds each group's
+    model once and keeps it for the next chunks (see :class:`GroupContext`).
+    """
+    if not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise SweepSpecError(f"--chunk-size = {chunk_size!r} must be a whole number >= 1")
+    return [(s, min(s + chunk_size, num_samples)) for s in range(0, num_samples, chunk_size)]
+
+
+# ----------------------------------------------------------------------
+# Progress
+# ----------------------------------------------------------------------
+class Progress:
+    """A text progress bar on a stream (stderr by default; never stdout)."""
+
+    def __init__(self, total_chunks: int, total_samples: int, enabled: bool = True, stream=None):
+        self.total_chunks, self.total_samples = total_chunks, total_samples
+        self.enabled = enabled
+        self.stream = sys.stderr if stream is None else stream
+        self.tty = getattr(self.stream, "isatty", lambda: False)()
+        self.t0 = time.perf_counter()
+        self.chunks = self.samples = self.reused = 0
+        self._last = 0.0
+        self._reused_samples = 0
+
+    def update(self, samples: int, reused: bool = False, force: bool = False) -> None:
+        self.chunks += 1
+        self.samples += samples
+        self.reused += int(reused)
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        done = self.chunks >= self.total_chunks
+        if not (force or done or now - self._last > (0.2 if self.tty else 5.0)):
+            return
+        self._last = now
+        frac = self.samples / max(self.total_samples, 1)
+        width = 30
+        bar = "#" * int(round(width * frac)) + "-" * (width - int(round(width * frac)))
+        el = now - self.t0
+        rate = (self.samples - self._reused_samples) / max(el, 1e-9)
+        eta = f" ETA {(self.total_samples - self.samples) / rate:.0f} s" if rate > 0 and not done else ""
+        line = (f"sweep [{bar}] {self.samples}/{self.total_samples} samples, "
+                f"{self.chunks}/{self.total_chunks} chunks ({self.reused} resumed) {el:.1f} s{eta}")
+        self.stream.write(("\r" + line + ("\n" if done else "")) if self.tty else line + "\n")
+        self.stream.flush()
+
+    def start(self, reused_chunks: int, reused_samples: int) -> None:
+        self._reused_samples = reused_samples
+        self.chunks, self.samples, self.reused = reused_chunks, reused_samples, reused_chunks
+        if self.enabled and reused_chunks:
+            self.stream.write(f"sweep: resuming, {reused_chunks} of {self.total_chunks} chunks already done\n")
+            self.stream.flush()
+
+
+# ----------------------------------------------------------------------
+# Running
+# ----------------------------------------------------------------------
+@dataclasses.dataclass
+class SweepResult:
+    """Summary of a finished sweep."""
+
+    output_path: Path
+    num_samples: int
+    num_chunks: int
+    chunks_computed: int
+    chunks_reused: int
+    status_counts: dict
+    wall_time_s: float
+    workers: int
+    scheduler: str | None
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["output_path"] = str(self.output_path)
+        return d
+
+
+def parts_dir(out: str | Path) -> Path:
+    """Folder of the per-chunk files of the sweep writing ``out``."""
+    out = Path(out)
+    return out.with_name(out.name + ".parts")
+
+
+@contextlib.contextmanager
+def _single_threaded_children():
+    """Worker processes inherit one BLAS/OpenMP thread each (2 workers on 2 cores must not fight)."""
+    keys = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    old = {k: os.environ.get(k) for k in keys}
+    for k in keys:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _local_executor_results(tasks, workers):
+    """Yield ChunkResults from a spawn-based process pool as they finish."""
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    with _single_threaded_children():
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    try:
+        pending = {ex.submit(run_chunk, t) for t in tasks}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield f.result()
+    finally:
+        ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask_results(tasks, scheduler):
+    from distributed import Client, as_completed
+
+    own = not hasattr(scheduler, "submit")
+    client = Client(scheduler, timeout="30s") if own else scheduler
+    try:
+        futures = [client.submit(run_chunk, t, key=f"antenna-drake-sweep-{t.chunk_id}", pure=False)
+                   for t in tasks]
+        try:
+            for f in as_completed(futures):
+                yield f.result()
+        finally:
+            client.cancel(futures)
+    finally:
+        if own:
+            client.close()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    scenario: Scenario,
+    out: str | Path,
+    *,
+    metrics: Sequence[Metric] | Sequence[str] = DEFAULT_METRICS,
+    workers: int = 1,
+    scheduler=None,
+    chunk_size: int = 32,
+    progress: bool = True,
+    force: bool = False,
+    keep_parts: bool = False,
+    on_chunk_done: Callable[[ChunkResult], None] | None = None,
+) -> SweepResult:
+    """Run (or resume) a sweep and write its CSV.
+
+    Parameters
+    ----------
+    spec : the samples (:class:`SweepSpec`).
+    scenario : the base scenario; scenario parameters are applied to it per sample.
+    out : the CSV file to write (atomically). Per-chunk files go to ``<out>.parts/``.
+    metrics : metric names (see :data:`METRICS`) or :class:`Metric` objects;
+        ``kinematics`` is always included.
+    workers : 1 runs the chunks in this process; N > 1 in N spawned local processes.
+    scheduler : address of a running ``dask.distributed`` scheduler
+        (``"tcp://host:port"``) or a ``distributed.Client``; the chunks then run
+        on that cluster (``workers`` is ignored).
+    chunk_size : samples per chunk (fixes the chunk ids: resume with the same value).
+    progress : show a progress bar on stderr.
+    force : overwrite an existing ``out``; otherwise an existing file is refused.
+    keep_parts : keep ``<out>.parts/`` after the merge.
+    on_chunk_done : called in this process after each chunk file is written.
+
+    Returns
+    -------
+    SweepResult
+    """
+    t0 = time.perf_counter()
+    if not isinstance(workers, int) or workers < 1:
+        raise SweepSpecError(f"--workers = {workers!r} must be a whole number >= 1")
+    out = Path(out)
+    if out.exists() and (out.is_dir() or not force):
+        raise OutputExistsError(
+            f"--out {out}: " + ("is a folder" if out.is_dir() else "exists; pass --force to overwrite it"))
+    metric_objs = make_metrics(metrics) if all(isinstance(m, str) for m in metrics) else list(metrics)
+    if not metric_objs or metric_objs[0].name != "kinematics":
+        metric_objs = [KinematicsMetric(), *[m for m in metric_objs if m.name != "kinematics"]]
+    validate_scenario(scenario)
+    names = spec.names
+    table = spec.table()
+    ranges = make_chunks(int(table.shape[0]), chunk_size)
+    fp = _fingerprint(scenario, names, metric_objs)
+    header = result_columns(names, metric_objs)
+
+    pdir = parts_dir(out)
+    manifest = {"fingerprint": fp, "columns": header, "num_samples": int(table.shape[0]),
+                "chunk_size": chunk_size, "num_chunks": len(ranges)}
+    if pdir.exists():
+        mpath = pdir / "manifest.json"
+        old = json.loads(mpath.read_text()) if mpath.is_file() else None
+        if old is None or old.get("fingerprint") != fp or old.get("chunk_size") != chunk_size:
+            raise OutputExistsError(
+                f"--out {out}: {pdir} holds the parts of a different sweep (other samples, scenario, metrics "
+                f"or chunk size); remove that folder or choose another --out")
+    else:
+        pdir.mkdir(parents=True)
+        atomic_write_json(pdir / "manifest.json", manifest)
+
+    tasks, done_files, reused_samples = [], {}, 0
+    for k, (a, b) in enumerate(ranges):
+        h = hashlib.sha256(fp.encode() + np.ascontiguousarray(table[a:b]).tobytes()).hexdigest()[:12]
+        cid = f"{fp[:8]}-{k:05d}-{h}"
+        path = pdir / f"chunk-{k:05d}-{h}.csv"
+        done_files[k] = path
+        if path.is_file():
+            reused_samples += b - a
+            continue
+        tasks.append(ChunkTask(k, cid, scenario, tuple(names), np.arange(a, b), table[a:b], tuple(metric_objs)))
+
+    bar = Progress(len(ranges), int(table.shape[0]), enabled=progress)
+    bar.start(len(ranges) - len(tasks), reused_samples)
+    counts = {"ok": 0, "infeasible": 0, "invalid": 0, "error": 0}
+    if tasks:
+        if scheduler is not None:
+            results = _dask_results(tasks, scheduler)
+        elif workers == 1:
+            results = (run_chunk(t) for t in tasks)
+        else:
+            results = _local_executor_results(tasks, min(workers, len(tasks)))
+        try:
+            for r in results:
+                atomic_write_text(done_files[r.index], r.csv_rows)
+                bar.update(ranges[r.index][1] - ranges[r.index][0])
+                if on_chunk_done is not None:
+                    on_chunk_done(r)
+        finally:
+            close = getattr(results, "close", None)
+            if close is not None:
+                close()
+
+    # Merge in chunk order.
+    parts = []
+    for k in range(len(ranges)):
+        parts.append(done_files[k].read_text())
+    body = "".join(parts)
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(header)
+    atomic_write_text(out, buf.getvalue() + body)
+    for row in csv.reader(io.StringIO(body)):
+        counts[row[len(names) + 1]] = counts.get(row[len(names) + 1], 0) + 1
+    if not keep_parts:
+        shutil.rmtree(pdir, ignore_errors=True)
+    return SweepResult(out, int(table.shape[0]), len(ranges), len(tasks), len(ranges) - len(tasks), counts,
+                       time.perf_counter() - t0, workers if scheduler is None else 0,
+                       None if scheduler is None else str(getattr(scheduler, "scheduler", scheduler)))
+
+
+# ----------------------------------------------------------------------
+# Reading results
+# ----------------------------------------------------------------------
+def load_sweep_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a sweep CSV: ``status`` and ``reason`` as str arrays, the rest as float (int for ``sample_index``)."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}: empty sweep file")
+    header, body = rows[0], rows[1:]
+    out = {}
+    for j, c in enumerate(header):
+        col = [r[j] for r in body]
+        if c in ("status", "reason"):
+            out[c] = np.array(col, dtype=str)
+        elif c == "sample_index":
+            out[c] = np.array(col, dtype=int)
+        else:
+            out[c] = np.array(col, dtype=float)
+    return out
