@@ -1,0 +1,284 @@
+"""Model updating: fit scenario parameters to measured natural frequencies.
+
+:func:`calibrate` adjusts chosen scenario parameters (payload mass, inertia,
+centre-of-mass height, and any parameter of :data:`antenna_drake.sweep.PARAMETERS`
+such as leg stiffness or geometry) so that the model's lowest natural
+frequencies match measured ones, by bounded nonlinear least squares on the
+relative frequency errors. Parameters are fitted in log space (all are
+positive scales) so that sensitivities are dimensionless.
+
+Besides the fit it reports what an engineer needs to trust it:
+
+* residuals per frequency (Hz and relative);
+* the normalised sensitivity matrix ``S_ij = d ln f_i / d ln p_j`` at the
+  solution;
+* identifiability: the singular values of S, and for each parameter the
+  standard deviation of ``ln p`` implied by a stated relative measurement
+  uncertainty of the frequencies (linearised covariance
+  ``sigma^2 (S^T S)^-1``). A parameter is called identifiable when S has full
+  column rank and that standard deviation is below
+  ``identifiable_rel_std`` (default 10 %).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable
+
+import numpy as np
+
+from antenna_drake.scenario import Scenario, ScenarioError, validate_scenario
+
+# Payload parameters beyond the sweep registry: the axisymmetric inertia split.
+PAYLOAD_PARAMETERS = {
+    "payload_mass_kg": "payload mass, kg (inertia unchanged)",
+    "payload_com_z_m": "payload centre of mass height above C, m",
+    "payload_transverse_inertia_kg_m2": "payload Ixx = Iyy about its centre of mass, kg m^2",
+    "payload_ixx_kg_m2": "payload Ixx about its centre of mass, kg m^2",
+    "payload_iyy_kg_m2": "payload Iyy about its centre of mass, kg m^2",
+    "payload_izz_kg_m2": "payload Izz about its centre of mass, kg m^2",
+}
+
+
+class CalibrationError(ValueError):
+    """Bad calibration input; the message names the argument and the allowed range."""
+
+
+def known_parameters() -> dict[str, str]:
+    """Every parameter name :func:`calibrate` accepts, with its description."""
+    from antenna_drake.sweep import PARAMETERS
+
+    out = {k: p.description for k, p in PARAMETERS.items() if p.kind == "scenario"}
+    out.update(PAYLOAD_PARAMETERS)
+    return out
+
+
+def get_parameter(s: Scenario, name: str) -> float:
+    pl = s.payload
+    getters = {
+        "payload_mass_kg": lambda: pl.mass_kg,
+        "payload_com_z_m": lambda: pl.com_m[2],
+        "payload_transverse_inertia_kg_m2": lambda: 0.5 * (pl.inertia_kg_m2[0] + pl.inertia_kg_m2[1]),
+        "payload_ixx_kg_m2": lambda: pl.inertia_kg_m2[0],
+        "payload_iyy_kg_m2": lambda: pl.inertia_kg_m2[1],
+        "payload_izz_kg_m2": lambda: pl.inertia_kg_m2[2],
+        "leg_stiffness_n_per_m": lambda: s.legs.stiffness_n_per_m,
+        "leg_damping_n_s_per_m": lambda: s.legs.damping_n_s_per_m,
+        "base_radius_m": lambda: s.layout.base_radius_m,
+        "platform_radius_m": lambda: s.layout.platform_radius_m,
+        "platform_joint_z_m": lambda: s.layout.platform_joint_z_m,
+        "home_height_m": lambda: s.home_height_m,
+        "bushing_stiffness_n_per_m": lambda: s.bushing.force_stiffness_n_per_m,
+    }
+    if name not in getters:
+        raise CalibrationError(f"parameters: unknown parameter '{name}'; known: {', '.join(known_parameters())}")
+    return float(getters[name]())
+
+
+def set_parameters(s: Scenario, values: dict[str, float]) -> Scenario:
+    """A validated copy of ``s`` with ``values`` applied (payload ones here, the rest via the sweep registry)."""
+    from antenna_drake.sweep import PARAMETERS, apply_parameters
+
+    pl = s.payload
+    inertia = list(pl.inertia_kg_m2)
+    com = list(pl.com_m)
+    mass = pl.mass_kg
+    rest = {}
+    for k, v in values.items():
+        if k == "payload_mass_kg":
+            mass = v
+        elif k == "payload_com_z_m":
+            com[2] = v
+        elif k == "payload_transverse_inertia_kg_m2":
+            inertia[0] = inertia[1] = v
+        elif k == "payload_ixx_kg_m2":
+            inertia[0] = v
+        elif k == "payload_iyy_kg_m2":
+            inertia[1] = v
+        elif k == "payload_izz_kg_m2":
+            inertia[2] = v
+        elif k in PARAMETERS and PARAMETERS[k].kind == "scenario" and k not in ("payload_mass_kg", "payload_com_z_m"):
+            rest[k] = v
+        else:
+            raise CalibrationError(f"parameters: unknown parameter '{k}'; known: {', '.join(known_parameters())}")
+    s = dataclasses.replace(s, payload=dataclasses.replace(pl, mass_kg=mass, inertia_kg_m2=inertia, com_m=com))
+    s = apply_parameters(s, rest) if rest else s
+    validate_scenario(s)
+    return s
+
+
+def default_frequency_model(pose_rpy_deg=(0.0, 0.0, 0.0), num_modes: int = 6) -> Callable[[Scenario], np.ndarray]:
+    """Lowest mechanism frequencies (Hz) at a pose, by the rigid-loop modal model of the Drake plant."""
+
+    def model(s: Scenario) -> np.ndarray:
+        from antenna_drake.analysis.modal import modal_analysis
+        from antenna_drake.kinematics import pose_from_rpy_deg
+
+        X = pose_from_rpy_deg(*pose_rpy_deg, home_pose=s.home_pose)
+        return np.asarray(modal_analysis(s, X, method="rigid_loop").frequencies_hz[:num_modes], float)
+
+    return model
+
+
+@dataclasses.dataclass
+class CalibrationResult:
+    parameter_names: list[str]
+    initial: dict
+    fitted: dict
+    bounds: dict
+    target_hz: np.ndarray
+    initial_hz: np.ndarray
+    fitted_hz: np.ndarray
+    residual_hz: np.ndarray
+    relative_error: np.ndarray
+    sensitivity: np.ndarray  # (n_targets, n_params), d ln f / d ln p
+    singular_values: np.ndarray
+    log_std: np.ndarray  # (n_params,) standard deviation of ln p
+    identifiable: dict
+    frequency_uncertainty_rel: float
+    success: bool
+    message: str
+    nfev: int
+    scenario: Scenario
+
+    @property
+    def max_relative_error(self) -> float:
+        return float(np.max(np.abs(self.relative_error)))
+
+    def summary(self) -> dict:
+        return {
+            "parameters": self.parameter_names,
+            "initial": self.initial,
+            "fitted": self.fitted,
+            "bounds": self.bounds,
+            "target_hz": self.target_hz,
+            "fitted_hz": self.fitted_hz,
+            "relative_error": self.relative_error,
+            "max_relative_error": self.max_relative_error,
+            "sensitivity_dlnf_dlnp": self.sensitivity,
+            "singular_values": self.singular_values,
+            "parameter_rel_std": np.expm1(self.log_std),
+            "identifiable": self.identifiable,
+            "frequency_uncertainty_rel": self.frequency_uncertainty_rel,
+            "success": self.success,
+            "message": self.message,
+            "model_evaluations": self.nfev,
+        }
+
+
+def calibrate(
+    scenario: Scenario,
+    target_hz,
+    parameters: dict[str, tuple[float, float]],
+    *,
+    initial: dict[str, float] | None = None,
+    frequency_model: Callable[[Scenario], np.ndarray] | None = None,
+    mode_indices=None,
+    frequency_uncertainty_rel: float = 0.005,
+    identifiable_rel_std: float = 0.10,
+    max_evaluations: int = 400,
+) -> CalibrationResult:
+    """Fit ``parameters`` (name -> (lower, upper) bounds) so that the model matches ``target_hz``.
+
+    Parameters
+    ----------
+    target_hz : measured natural frequencies (Hz), matched in ascending order to
+        the model's modes ``mode_indices`` (default: the lowest ``len(target_hz)``).
+    parameters : names from :func:`known_parameters` with positive bounds.
+    initial : starting values (default: the scenario's values, clipped into the bounds).
+    frequency_model : ``f(scenario) -> frequencies_hz`` (default: rigid-loop modal
+        analysis at the initial position).
+    frequency_uncertainty_rel : 1-sigma relative uncertainty of each measured
+        frequency, used for the identifiability report.
+    """
+    from scipy.optimize import least_squares
+
+    target = np.asarray(target_hz, dtype=float).ravel()
+    if target.size == 0 or not np.all(np.isfinite(target)) or np.any(target <= 0):
+        raise CalibrationError(f"target_hz = {target.tolist()} must be a non-empty list of finite frequencies > 0 Hz")
+    if not parameters:
+        raise CalibrationError("parameters: give at least one parameter to fit")
+    if not (0 < frequency_uncertainty_rel < 1):
+        raise CalibrationError(f"frequency_uncertainty_rel = {frequency_uncertainty_rel} is outside (0, 1)")
+    names = list(parameters)
+    for n in names:
+        get_parameter(scenario, n)  # name check
+        lo, hi = parameters[n]
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+            raise CalibrationError(f"parameters['{n}'] bounds ({lo}, {hi}) must satisfy 0 < lower < upper < inf")
+    idx = np.arange(target.size) if mode_indices is None else np.asarray(mode_indices, int)
+    if idx.size != target.size:
+        raise CalibrationError(f"mode_indices has {idx.size} entries for {target.size} target frequencies")
+    model = frequency_model or default_frequency_model()
+    x0 = []
+    for n in names:
+        lo, hi = parameters[n]
+        v = (initial or {}).get(n, get_parameter(scenario, n))
+        if not np.isfinite(v) or v <= 0:
+            v = np.sqrt(lo * hi)
+        x0.append(np.log(np.clip(v, lo, hi)))
+    x0 = np.array(x0)
+    lb = np.log([parameters[n][0] for n in names])
+    ub = np.log([parameters[n][1] for n in names])
+    cache: dict = {}
+
+    def freqs(x):
+        key = tuple(np.round(x, 14))
+        if key not in cache:
+            s = set_parameters(scenario, dict(zip(names, np.exp(x))))
+            f = np.asarray(model(s), float)
+            if f.size <= idx.max():
+                raise CalibrationError(f"the model gives {f.size} frequencies; mode index {idx.max()} requested")
+            cache[key] = f[idx]
+        return cache[key]
+
+    def residual(x):
+        return (freqs(x) - target) / target
+
+    f_init = freqs(x0)
+    sol = least_squares(residual, x0, bounds=(lb, ub), x_scale=1.0, diff_step=1e-6, max_nfev=max_evaluations,
+                        xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    x = sol.x
+    f_fit = freqs(x)
+    # Normalised sensitivities d ln f / d ln p by central differences.
+    h = 1e-4
+    S = np.zeros((target.size, len(names)))
+    for j in range(len(names)):
+        e = np.zeros(len(names))
+        e[j] = h
+        S[:, j] = (np.log(freqs(x + e)) - np.log(freqs(x - e))) / (2 * h)
+    sv = np.linalg.svd(S, compute_uv=False)
+    full_rank = sv.size == len(names) and sv[-1] > 1e-8 * max(sv[0], 1e-300)
+    if full_rank:
+        cov = frequency_uncertainty_rel ** 2 * np.linalg.inv(S.T @ S)
+        log_std = np.sqrt(np.clip(np.diag(cov), 0, None))
+    else:
+        log_std = np.full(len(names), np.inf)
+    at_bound = (np.abs(x - lb) < 1e-9) | (np.abs(x - ub) < 1e-9)
+    identifiable = {n: bool(full_rank and log_std[j] < np.log1p(identifiable_rel_std) and not at_bound[j])
+                    for j, n in enumerate(names)}
+    fitted_scenario = set_parameters(scenario, dict(zip(names, np.exp(x))))
+    return CalibrationResult(
+        parameter_names=names,
+        initial=dict(zip(names, np.exp(x0).tolist())),
+        fitted=dict(zip(names, np.exp(x).tolist())),
+        bounds={n: list(parameters[n]) for n in names},
+        target_hz=target,
+        initial_hz=f_init,
+        fitted_hz=f_fit,
+        residual_hz=f_fit - target,
+        relative_error=(f_fit - target) / target,
+        sensitivity=S,
+        singular_values=sv,
+        log_std=log_std,
+        identifiable=identifiable,
+        frequency_uncertainty_rel=frequency_uncertainty_rel,
+        success=bool(sol.success),
+        message=str(sol.message),
+        nfev=int(sol.nfev),
+        scenario=fitted_scenario,
+    )
+
+
+__all__ = ["calibrate", "CalibrationResult", "CalibrationError", "known_parameters", "set_parameters",
+           "get_parameter", "default_frequency_model", "ScenarioError"]
