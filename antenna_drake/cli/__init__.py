@@ -23,6 +23,8 @@ COMMAND_MODULES = [
     "info",
     "reproduce",
     "export_sdf",
+    "sweep",
+    "forces",
 ]
 
 

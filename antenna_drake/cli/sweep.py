@@ -1,0 +1,110 @@
+"""``antenna-drake sweep``: a design-space sweep into one CSV file (resumable, local or on dask)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from antenna_drake.cli.common import (
+    CommandResult,
+    UsageError,
+    add_json_argument,
+    add_scenario_argument,
+    finite_float,
+    load_scenario_arg,
+)
+
+NAME = "sweep"
+HELP = ("sweep pose / stiffness / payload / geometry parameters (grid or seeded random) and write "
+        "kinematic, force, modal and harmonic metrics per sample to a CSV file")
+
+
+def _positive_int(name: str, hi: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a whole number; got '{text}'") from None
+        if not 1 <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{name} = {v} is outside the allowed range [1, {hi}]")
+        return v
+
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seed must be a whole number; got '{text}'") from None
+    if not 0 <= v < 2**63:
+        raise argparse.ArgumentTypeError(f"--seed = {v} is outside the allowed range [0, 2^63)")
+    return v
+
+
+def add_arguments(parser):
+    from antenna_drake.sweep import METRICS, PARAMETERS
+
+    names = ", ".join(f"{p.name} {p.range_text()}" for p in PARAMETERS.values())
+    parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                        help=f"grid axis (repeatable; Cartesian product). Parameters and allowed ranges: {names}")
+    parser.add_argument("--random", action="append", default=[], metavar="NAME=LO:HI",
+                        help="uniformly sampled parameter (repeatable), with --samples and --seed")
+    parser.add_argument("--samples", type=_positive_int("--samples", 10_000_000), default=0,
+                        help="number of random draws (with --random)")
+    parser.add_argument("--seed", type=_seed, default=0, help="seed of the random draws (default 0)")
+    parser.add_argument("--metrics", default=None, metavar="LIST",
+                        help=f"comma-separated metrics (available: {', '.join(METRICS)}; kinematics is always "
+                             "included; default: all that are available)")
+    parser.add_argument("--out", required=True, metavar="FILE.csv", help="result file (CSV)")
+    parser.add_argument("--workers", type=_positive_int("--workers", 256), default=1,
+                        help="local worker processes (default 1: this process)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on an existing dask.distributed cluster, e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--chunk-size", type=_positive_int("--chunk-size", 1_000_000), default=32,
+                        help="samples per chunk, the unit of work and of resuming (default 32)")
+    parser.add_argument("--swing-rate-deg-s", type=finite_float("--swing-rate-deg-s", 0, 3600), default=20.0,
+                        help="dynamic_forces: angular rate through each pose, deg/s (default 20)")
+    parser.add_argument("--swing-accel-deg-s2", type=finite_float("--swing-accel-deg-s2", 0, 3600), default=40.0,
+                        help="dynamic_forces: angular acceleration at each pose, deg/s^2 (default 40)")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_scenario_argument(parser)
+    add_json_argument(parser)
+
+
+def run(args) -> CommandResult:
+    from antenna_drake import sweep as sw
+
+    try:
+        spec = sw.make_spec(args.grid, args.random, args.samples, args.seed)
+        names = list(sw.METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
+        settings = {}
+        if "dynamic_forces" in names:
+            settings["dynamic_forces"] = {"swing_rate_deg_s": args.swing_rate_deg_s,
+                                          "swing_accel_deg_s2": args.swing_accel_deg_s2}
+        metrics = sw.make_metrics(names, settings)
+    except sw.SweepSpecError as e:
+        raise UsageError(str(e)) from None
+    if args.scheduler is not None and args.workers != 1:
+        raise UsageError("--workers applies to local runs; with --scheduler the cluster's workers are used")
+    scenario = load_scenario_arg(args)
+    try:
+        res = sw.run_sweep(spec, scenario, args.out, metrics=metrics, workers=args.workers,
+                           scheduler=args.scheduler, chunk_size=args.chunk_size,
+                           progress=not args.no_progress, force=args.force)
+    except KeyboardInterrupt:
+        print(f"antenna-drake sweep: interrupted; finished chunks are kept in {sw.parts_dir(args.out)}; "
+              f"rerun the same command to resume", file=sys.stderr)
+        raise SystemExit(130) from None
+    except OSError as e:
+        if args.scheduler is not None:
+            raise UsageError(f"--scheduler {args.scheduler}: cannot reach the dask scheduler ({e})") from None
+        raise
+    d = res.to_dict()
+    d["metrics"] = [m.name for m in metrics]
+    d["parameters"] = spec.names
+    text = (f"{res.num_samples} samples ({', '.join(f'{k} {v}' for k, v in res.status_counts.items() if v)}) "
+            f"in {res.num_chunks} chunks ({res.chunks_reused} resumed, {res.chunks_computed} computed), "
+            f"{res.wall_time_s:.2f} s -> {res.output_path}")
+    return CommandResult(d, text)
