@@ -76,9 +76,22 @@ from antenna_drake.scenario import Scenario, inertia_matrix
 __all__ = ["ClosedFormModel", "LegReactions"]
 
 
+# Samples per block of the vectorised evaluation: small enough for the working
+# arrays (3, block, 6) to stay in cache (measured 1.5-4x faster than one block).
+_BLOCK = 1024
+
+
 def _cross(a, b):
     """Cross product of component-first arrays (3, ...)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    shape = np.broadcast_shapes(a.shape, b.shape)
+    out = np.empty(shape)
+    np.multiply(a[1], b[2], out=out[0])
+    out[0] -= a[2] * b[1]
+    np.multiply(a[2], b[0], out=out[1])
+    out[1] -= a[0] * b[2]
+    np.multiply(a[0], b[1], out=out[2])
+    out[2] -= a[1] * b[0]
+    return out
 
 
 def _dot(a, b):
@@ -167,6 +180,19 @@ class ClosedFormModel:
             raise ValueError(f"{name} contains NaN or infinite values")
         return a2, single
 
+    def _q_blocked(self, X, V, Vdot):
+        """:meth:`_q` over cache-sized blocks of samples: Q (N, 6) and J^T (N, 6, 6)."""
+        n = X.shape[0]
+        if n <= _BLOCK:
+            Q, JT, _ = self._q(X, V, Vdot)
+            return Q, JT
+        Q = np.empty((n, 6))
+        JT = np.empty((n, 6, 6))
+        for i in range(0, n, _BLOCK):  # blocks of samples, not single samples
+            sl = slice(i, i + _BLOCK)
+            Q[sl], JT[sl], _ = self._q(X[sl], V[sl], Vdot[sl])
+        return Q, JT
+
     def _q(self, X, V, Vdot, want_detail=False):
         """Q(X, V, Vdot) (N, 6) with ``J^T tau + wrench = Q``, J^T (N, 6, 6), and leg data."""
         g = self.gravity_W
@@ -251,7 +277,7 @@ class ClosedFormModel:
         n = X2.shape[0]
         V2, _ = self._batch(V, "V", n)
         A2, _ = self._batch(Vdot, "Vdot", n)
-        Q, JT, _ = self._q(X2, V2, A2)
+        Q, JT = self._q_blocked(X2, V2, A2)
         if wrench_W is not None:
             W2, _ = self._batch(wrench_W, "wrench_W", n)
             Q = Q - W2
@@ -290,7 +316,7 @@ class ClosedFormModel:
         Xr = np.repeat(X2, 7, axis=0)
         Vr = np.repeat(V2, 7, axis=0)
         Ar = np.tile(A, (n, 1))
-        Q, _, _ = self._q(Xr, Vr, Ar)
+        Q, _ = self._q_blocked(Xr, Vr, Ar)
         Q = Q.reshape(n, 7, 6)
         h = Q[:, 0]
         M = (Q[:, 1:] - h[:, None, :]).transpose(0, 2, 1)  # M[:, :, j] = Q(e_j) - h
