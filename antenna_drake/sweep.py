@@ -368,8 +368,9 @@ class Metric:
     Subclasses set :attr:`name` and :attr:`columns` and implement
     :meth:`evaluate`, which gets the feasible poses of one scenario group at a
     time and returns one array of shape (n,) per column (NaN where a value does
-    not exist). A metric that raises marks those samples ``status = error``
-    with the message as ``reason``; the sweep goes on.
+    not exist) and optionally ``"_errors"``: {position in the batch: message}
+    for samples that failed. A metric that raises marks all the samples of the
+    batch ``status = error`` with the message as ``reason``; the sweep goes on.
     """
 
     name: str = "metric"
@@ -467,9 +468,53 @@ class DynamicForcesMetric(Metric):
         return {"dynamic_force_max_abs_n": dyn, "dynamic_force_increase_n": dyn - stat}
 
 
+class ModalMetric(Metric):
+    """First six natural frequencies and the lowest closure mode (:mod:`antenna_drake.analysis.modal`).
+
+    One :class:`~antenna_drake.analysis.modal.ModalAnalyser` per scenario
+    group and worker (the plant and context are built once). ``method``:
+    ``"rigid_loop"`` (default; exact rigid-joint loops, the fast path, no
+    closure modes so ``lowest_closure_mode_hz`` is NaN) or ``"linearize"``
+    (Drake ``Linearize`` of the bushing plant, closure modes included).
+    Columns: ``freq_1_hz`` ... ``freq_6_hz`` ascending (Hz),
+    ``lowest_closure_mode_hz`` (Hz), ``modal_damping_ratio_1`` (1).
+    A pose whose analysis fails is recorded as ``error`` with the message.
+    """
+
+    name = "modal"
+    columns = tuple(f"freq_{i}_hz" for i in range(1, 7)) + ("lowest_closure_mode_hz", "modal_damping_ratio_1")
+
+    def __init__(self, method: str = "rigid_loop"):
+        if method not in ("rigid_loop", "linearize"):
+            raise SweepSpecError(f"--modal-method = {method!r}: allowed values are rigid_loop, linearize")
+        self.method = method
+
+    def evaluate(self, ctx, X):
+        if "modal_analyser" not in ctx.cache:
+            from antenna_drake.analysis.modal import ModalAnalyser
+
+            ctx.cache["modal_analyser"] = ModalAnalyser(ctx.scenario)
+        an = ctx.cache["modal_analyser"]
+        out = {c: np.full(X.shape[0], np.nan) for c in self.columns}
+        errors = {}
+        for i, x in enumerate(X):  # one Drake evaluation per pose
+            try:
+                r = an.analyse(x, method=self.method)
+            except Exception as e:
+                errors[i] = f"{type(e).__name__}: {e}"
+                continue
+            ctx.cache["last_modal_result"] = r
+            for j in range(6):
+                out[f"freq_{j + 1}_hz"][i] = r.frequencies_hz[j]
+            out["lowest_closure_mode_hz"][i] = r.lowest_closure_mode_hz
+            out["modal_damping_ratio_1"][i] = r.damping_ratios[0]
+        out["_errors"] = errors
+        return out
+
+
 #: Metric classes by name (more are registered below when their modules exist).
 METRICS: dict[str, type] = {"kinematics": KinematicsMetric, "static_forces": StaticForcesMetric,
-                            "dynamic_forces": DynamicForcesMetric}
+                            "dynamic_forces": DynamicForcesMetric, "modal": ModalMetric}
 DEFAULT_METRICS: tuple[str, ...] = ("kinematics",)
 
 
@@ -582,6 +627,11 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
                 out = m.evaluate(ctx, Xl)
                 for c in m.columns:
                     values[c][live] = np.broadcast_to(np.asarray(out[c], float), (live.size,))
+                for k, msg in out.get("_errors", {}).items():  # per-sample failures
+                    i = live[k]
+                    status[i] = "error"
+                    msg = f"{m.name}: {msg}".replace("\n", " ")
+                    reason[i] = msg if not reason[i] else f"{reason[i]}; {msg}"
             except Exception as e:  # one metric failing must not stop the sweep
                 msg = f"{m.name}: {type(e).__name__}: {e}".replace("\n", " ")
                 for i in live:

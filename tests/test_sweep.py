@@ -281,3 +281,19 @@ def test_cli_json_prints_one_object_and_errors_exit_2(tmp_path, capsys):
         main(["sweep", "--grid", "roll_deg=0:1:2", "--workers", "0", "--out", str(tmp_path / "x.csv")])
     assert e.value.code == 2 and "--workers = 0 is outside the allowed range [1, 256]" in capsys.readouterr().err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_modal_metric_frequencies_scale_with_sqrt_of_leg_stiffness_without_gravity(tmp_path, scenario_k1):
+    # Rigid loops, no gravity: K = k J^T J, so every frequency scales with sqrt(k) exactly.
+    s0 = dataclasses.replace(scenario_k1, gravity_m_s2=[0.0, 0.0, 0.0])
+    spec = sw.make_spec(["leg_stiffness_n_per_m=2e7:3e7:2", "roll_deg=-15:15:3", "pitch_deg=0:10:2"])
+    res = sw.run_sweep(spec, s0, tmp_path / "m.csv", metrics=["modal"], chunk_size=4, progress=False)
+    assert res.status_counts["ok"] == 12
+    d = sw.load_sweep_csv(res.output_path)
+    f = np.stack([d[f"freq_{i}_hz"] for i in range(1, 7)], axis=1)
+    k1, k2 = d["leg_stiffness_n_per_m"] == 2e7, d["leg_stiffness_n_per_m"] == 3e7
+    np.testing.assert_array_equal(d["roll_deg"][k1], d["roll_deg"][k2])
+    np.testing.assert_allclose(f[k2] / f[k1], math.sqrt(1.5), rtol=1e-9)
+    assert np.all(np.diff(f, axis=1) >= 0)  # ascending
+    # the modes change with the pose (a pose grid that gave one answer would be a bug)
+    assert np.ptp(f[k1][:, 0]) > 0.01 * f[k1][0, 0]
