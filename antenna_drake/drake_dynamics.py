@@ -65,6 +65,8 @@ class DrakeInverseDynamics:
         if self.ap.leg_springs:
             raise ValueError("DrakeInverseDynamics needs a plant built with leg_springs=False")
         plant = self.ap.plant
+        # build_plant leaves Drake's default gravity; use the scenario's.
+        plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity_m_s2, float))
         self.plant = plant
         self.context = plant.CreateDefaultContext()
         self.B = self.ap.actuation_matrix
@@ -142,3 +144,103 @@ class DrakeInverseDynamics:
         single = np.asarray(X).ndim == 1
         tau = self.solve(X, V, Vdot, wrench_W).tau
         return tau[0] if single else tau
+
+
+@dataclasses.dataclass
+class OpenLoopResult:
+    """Platform motion of the Drake plant driven open loop by prescribed leg forces.
+
+    t_s (N,), X (N, 6) simulated platform poses; X_ref (N, 6) the reference
+    trajectory at the same times; position_error_m (N,) |p_WC - p_ref|;
+    angle_error_deg (N,) rotation angle of R_ref^T R_WP; wall_time_s.
+    """
+
+    t_s: np.ndarray
+    X: np.ndarray
+    X_ref: np.ndarray
+    position_error_m: np.ndarray
+    angle_error_deg: np.ndarray
+    initial_bushing_deflection_m: np.ndarray
+    wall_time_s: float
+
+
+def preloaded_positions(ap: AntennaPlant, X, closure_force_W: np.ndarray) -> np.ndarray:
+    """Plant positions at pose X with each bushing pre-deflected to carry ``closure_force_W`` (6, 3) N.
+
+    A bushing of translational stiffness k pulls the upper link's origin back
+    towards B_i with ``-k d``; the deflection ``d_i = -lambda_i / k`` makes the
+    bushing force equal the closure force ``lambda_i`` of the rigid loop, so the
+    compliant plant starts in the rigid solution's force state (the static sag).
+    """
+    from antenna_drake import kinematics as kin
+
+    k = np.array([b.force_stiffness_constants() for b in ap.bushings])  # (6, 3), in frame A (= B_i)
+    q = ap.assembled_positions(X)
+    ctx = ap.plant.CreateDefaultContext()
+    ap.plant.SetPositions(ctx, q)
+    d = np.zeros((6, 3))
+    for i, b in enumerate(ap.bushings):
+        R_WA = b.frameA().CalcPoseInWorld(ctx).rotation().matrix()
+        d[i] = -R_WA @ ((R_WA.T @ closure_force_W[i]) / k[i])
+    ik = kin.inverse_kinematics(ap.geometry, X)
+    p_AB = ik.p_AB_W[0] + d
+    lengths = np.linalg.norm(p_AB, axis=1)
+    unit = p_AB / lengths[:, None]
+    q[ap.leg_q_index] = lengths - ap.home_lengths_m
+    q[ap.universal_q_index] = kin.universal_joint_angles(ap.geometry, unit)
+    return q
+
+
+def simulate_open_loop(scenario: Scenario, t_s: np.ndarray, tau_n: np.ndarray, X_ref: np.ndarray,
+                       V0: np.ndarray, Vdot0: np.ndarray, *, accuracy: float = 1e-8,
+                       integrator: str = "radau3", max_step_s: float = 1e-3) -> OpenLoopResult:
+    """Drive the Drake plant (no leg springs, zero leg damping) with leg forces ``tau_n`` (N, 6) at ``t_s``.
+
+    The forces are interpolated by a cubic spline. The plant starts at
+    ``X_ref[0]`` with twist ``V0``, its bushings pre-deflected by the closure
+    forces of the rigid loop for (X_ref[0], V0, Vdot0, tau_n[0]) (see
+    :func:`preloaded_positions`). Returns the simulated platform poses at ``t_s``.
+    """
+    import time
+
+    from pydrake.systems.analysis import Simulator, ResetIntegratorFromFlags
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+    from pydrake.math import RotationMatrix
+
+    from antenna_drake import kinematics as kin
+
+    t_s = np.asarray(t_s, float)
+    sc = rigid_loop_scenario(scenario)
+    builder = DiagramBuilder()
+    ap = build_plant(sc, builder, leg_springs=False)
+    ap.plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity_m_s2, float))
+    traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t_s, np.asarray(tau_n, float).T)
+    src = builder.AddSystem(TrajectorySource(traj))
+    builder.Connect(src.get_output_port(), ap.plant.get_actuation_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    pctx = ap.plant.GetMyMutableContextFromRoot(ctx)
+    ref = DrakeInverseDynamics(sc)
+    lam = ref.solve(X_ref[0], V0, Vdot0).closure_force_W[0]
+    ap.plant.SetPositions(pctx, preloaded_positions(ap, X_ref[0], lam))
+    ap.plant.SetVelocities(pctx, ap.assembled_velocities(X_ref[0], V0))
+    d0 = ap.bushing_deflections(pctx)
+    ResetIntegratorFromFlags(sim, integrator, max_step_s)
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    sim.Initialize()
+    X = np.zeros((t_s.size, 6))
+    X[0] = ap.platform_pose(pctx)
+    w0 = time.perf_counter()
+    for k in range(1, t_s.size):
+        sim.AdvanceTo(t_s[k])
+        X[k] = ap.platform_pose(pctx)
+    wall = time.perf_counter() - w0
+    pos_err = np.linalg.norm(X[:, :3] - X_ref[:, :3], axis=1)
+    R = kin.rpy_to_rotation(X[:, 3:])
+    Rr = kin.rpy_to_rotation(X_ref[:, 3:])
+    c = (np.einsum("nji,nji->n", Rr, R) - 1.0) / 2.0
+    ang = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    return OpenLoopResult(t_s, X, np.asarray(X_ref), pos_err, ang, d0, wall)
