@@ -297,3 +297,47 @@ def test_modal_metric_frequencies_scale_with_sqrt_of_leg_stiffness_without_gravi
     assert np.all(np.diff(f, axis=1) >= 0)  # ascending
     # the modes change with the pose (a pose grid that gave one answer would be a bug)
     assert np.ptp(f[k1][:, 0]) > 0.01 * f[k1][0, 0]
+
+
+# ----------------------------------------------------------------------
+# Workspace maps
+# ----------------------------------------------------------------------
+def test_workspace_maps_place_values_on_the_grid_and_show_the_mirror_symmetry(tmp_path, scenario_k1):
+    from antenna_drake import workspace_maps as wm
+
+    spec = sw.make_spec(["roll_deg=-30:30:7", "pitch_deg=-20:30:6"])
+    res = sw.run_sweep(spec, scenario_k1, tmp_path / "w.csv", metrics=["static_forces", "modal"], progress=False)
+    d = sw.load_sweep_csv(res.output_path)
+    xs, ys, F = wm.grid_values(res.output_path, "freq_1_hz")
+    np.testing.assert_array_equal(xs, np.linspace(-30, 30, 7))
+    np.testing.assert_array_equal(ys, np.linspace(-20, 30, 6))
+    for i in range(d["status"].size):
+        v = F[np.searchsorted(ys, d["pitch_deg"][i]), np.searchsorted(xs, d["roll_deg"][i])]
+        if d["status"][i] == "ok":
+            assert v == d["freq_1_hz"][i]
+        else:
+            assert np.isnan(v)
+    assert np.any(d["status"] != "ok") and np.any(np.isnan(F))  # the corners leave the workspace
+    # The layout is symmetric under the mirror y -> -y, which maps roll to -roll and keeps pitch:
+    # both maps must be symmetric in roll (an independent property of the mechanism).
+    _, _, T = wm.grid_values(d, "static_force_max_abs_n")
+    ok = np.isfinite(F) & np.isfinite(F[:, ::-1])
+    np.testing.assert_allclose(F[ok], F[:, ::-1][ok], rtol=1e-6)
+    np.testing.assert_allclose(T[ok], T[:, ::-1][ok], rtol=1e-9)
+    assert not np.allclose(F, F[::-1, :], equal_nan=True)  # ... but not in pitch
+    out = wm.plot_workspace_maps(d, tmp_path / "maps")
+    assert len(out["figure"].axes) == 4 and (tmp_path / "maps" / "workspace_maps.png").stat().st_size > 10_000
+
+
+def test_workspace_map_needs_a_slice_when_more_parameters_vary(tmp_path, scenario_k1):
+    from antenna_drake import workspace_maps as wm
+
+    spec = sw.make_spec(["payload_mass_kg=0:500:2", "roll_deg=-10:10:3", "pitch_deg=-10:10:3"])
+    res = sw.run_sweep(spec, scenario_k1, tmp_path / "w.csv", metrics=["static_forces"], progress=False)
+    with pytest.raises(ValueError, match="also varies payload_mass_kg"):
+        wm.grid_values(res.output_path, "static_force_max_abs_n")
+    _, _, light = wm.grid_values(res.output_path, "static_force_max_abs_n", where={"payload_mass_kg": 0})
+    _, _, heavy = wm.grid_values(res.output_path, "static_force_max_abs_n", where={"payload_mass_kg": 500})
+    assert np.all(heavy > light)
+    with pytest.raises(ValueError, match="not a column"):
+        wm.grid_values(res.output_path, "freq_1_hz")

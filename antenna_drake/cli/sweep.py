@@ -67,6 +67,9 @@ def add_arguments(parser):
                         help="dynamic_forces: angular rate through each pose, deg/s (default 20)")
     parser.add_argument("--swing-accel-deg-s2", type=finite_float("--swing-accel-deg-s2", 0, 3600), default=40.0,
                         help="dynamic_forces: angular acceleration at each pose, deg/s^2 (default 40)")
+    parser.add_argument("--maps", default=None, metavar="FOLDER",
+                        help="also write workspace heat maps (first frequency, max actuator force) to "
+                             "FOLDER/workspace_maps.png; needs a sweep over exactly roll_deg and pitch_deg")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_scenario_argument(parser)
@@ -88,6 +91,9 @@ def run(args) -> CommandResult:
         raise UsageError(str(e)) from None
     if args.scheduler is not None and args.workers != 1:
         raise UsageError("--workers applies to local runs; with --scheduler the cluster's workers are used")
+    if args.maps is not None and sorted(spec.names) != ["pitch_deg", "roll_deg"]:
+        raise UsageError(f"--maps needs a sweep over exactly roll_deg and pitch_deg; this one sweeps "
+                         f"{', '.join(spec.names)}")
     scenario = load_scenario_arg(args)
     try:
         res = sw.run_sweep(spec, scenario, args.out, metrics=metrics, workers=args.workers,
@@ -102,9 +108,21 @@ def run(args) -> CommandResult:
             raise UsageError(f"--scheduler {args.scheduler}: cannot reach the dask scheduler ({e})") from None
         raise
     d = res.to_dict()
+    if args.maps is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from antenna_drake.workspace_maps import plot_workspace_maps
+
+        maps = plot_workspace_maps(res.output_path, args.maps)
+        plt.close(maps["figure"])
+        d["map_files"] = maps["files"]
     d["metrics"] = [m.name for m in metrics]
     d["parameters"] = spec.names
     text = (f"{res.num_samples} samples ({', '.join(f'{k} {v}' for k, v in res.status_counts.items() if v)}) "
             f"in {res.num_chunks} chunks ({res.chunks_reused} resumed, {res.chunks_computed} computed), "
-            f"{res.wall_time_s:.2f} s -> {res.output_path}")
+            f"{res.wall_time_s:.2f} s -> {res.output_path}"
+            + "".join(f"\nmap: {f}" for f in d.get("map_files", [])))
     return CommandResult(d, text)
