@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.control.controller import ControllerConfig
 
 DEFAULT_SCENARIO = "paper_k1"
 
@@ -179,6 +180,9 @@ class Scenario:
     model: ModelConfig = field(default_factory=ModelConfig)
     # Gravitational acceleration in world, m/s^2.
     gravity_m_s2: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
+    # Workspace controller gains (1/s^2, 1/s) and control period (s), paper Fig. 11;
+    # see antenna_drake/control/controller.py.
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
 
     # ------------------------------------------------------------------
     def geometry(self) -> kin.Geometry:

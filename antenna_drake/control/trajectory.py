@@ -1,0 +1,208 @@
+"""Pointing maneuvers of the reflector centre C (paper Sec. 5, Fig. 11 input X_d(t)).
+
+A maneuver is a rest-to-rest move of the platform pose from the initial
+position ``X_0`` by a fixed offset ``delta = [dx, dy, dz, droll, dpitch, dyaw]``
+with the quintic (minimum-jerk) time law
+
+    s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5,   tau = t / T in [0, 1],
+
+so that position, velocity *and acceleration* are continuous, velocity and
+acceleration are zero at start and stop, and the platform holds the final
+pose after ``T``. Every pose coordinate (including the roll-pitch-yaw angles)
+follows ``X(t) = X_0 + delta s(t/T)``.
+
+Peak rates: ``|sdot| <= 1.875 / T``, ``|sddot| <= 5.7735 / T^2``.
+
+The ``paper`` maneuver
+----------------------
+The paper (Sec. 5, Fig. 12) runs a 2 s closed-loop test "completing pitch,
+azimuth and yaw" but gives no profile. We assume (documented, not fitted):
+a simultaneous rest-to-rest slew over T = 2 s of roll +5 deg, pitch +10 deg
+and yaw (azimuth, about the vertical) +10 deg from the initial position, with
+the quintic time law above: peak rates 0.16 rad/s (pitch, yaw), peak angular
+accelerations 0.25 rad/s^2.
+
+Twist and acceleration
+----------------------
+The outputs follow the project's conventions: ``V = [v_WC_W, w_WP_W]`` with
+``w = E(rpy) d(rpy)/dt`` and ``Vdot = [a_WC_W, alpha_WP_W]`` with
+``alpha = E(rpy) d2(rpy)/dt2 + Edot(rpy, d(rpy)/dt) d(rpy)/dt``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from antenna_drake import kinematics as kin
+
+
+@dataclasses.dataclass(frozen=True)
+class Maneuver:
+    """A rest-to-rest pointing maneuver from the initial position.
+
+    Attributes
+    ----------
+    name : str
+    description : str
+    move_duration_s : float
+        Duration T of the move; the final pose is held afterwards, s.
+    translation_m : tuple of 3 floats
+        Offset of the platform centre C in world, m.
+    rotation_deg : tuple of 3 floats
+        Offset of the [roll, pitch, yaw] angles, deg.
+    """
+
+    name: str
+    description: str
+    move_duration_s: float
+    translation_m: tuple = (0.0, 0.0, 0.0)
+    rotation_deg: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def delta(self) -> np.ndarray:
+        """Pose offset [dx, dy, dz, droll, dpitch, dyaw] (m, rad), shape (6,)."""
+        return np.r_[np.asarray(self.translation_m, float), np.radians(np.asarray(self.rotation_deg, float))]
+
+
+MANEUVERS: dict[str, Maneuver] = {
+    m.name: m
+    for m in (
+        Maneuver("paper", "paper Sec. 5 test (profile assumed): roll +5, pitch +10, yaw/azimuth +10 deg in 2 s",
+                 2.0, rotation_deg=(5.0, 10.0, 10.0)),
+        Maneuver("pitch20", "pitch (elevation) +20 deg in 4 s", 4.0, rotation_deg=(0.0, 20.0, 0.0)),
+        Maneuver("roll20", "roll +20 deg in 4 s", 4.0, rotation_deg=(20.0, 0.0, 0.0)),
+        Maneuver("azimuth20", "yaw (azimuth) +20 deg in 4 s", 4.0, rotation_deg=(0.0, 0.0, 20.0)),
+        Maneuver("heave", "platform centre up 50 mm in 1 s", 1.0, translation_m=(0.0, 0.0, 0.05)),
+        Maneuver("hold", "hold the initial position (regulation, e.g. against wind)", 1.0),
+    )
+}
+
+
+def get_maneuver(name: str) -> Maneuver:
+    """A shipped maneuver by name; ValueError naming the allowed names otherwise."""
+    try:
+        return MANEUVERS[name]
+    except KeyError:
+        raise ValueError(f"maneuver '{name}' is unknown; allowed: {', '.join(MANEUVERS)}") from None
+
+
+def quintic_profile(t: np.ndarray, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk time law s, ds/dt (1/s), d2s/dt2 (1/s^2) at times t (s); s = 1 after T."""
+    if not duration_s > 0:
+        raise ValueError(f"move_duration_s = {duration_s} must be > 0 s")
+    T = float(duration_s)
+    tau = np.clip(np.asarray(t, float) / T, 0.0, 1.0)
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    sd = 30 * tau**2 * (1 - tau) ** 2 / T
+    sdd = 60 * tau * (1 - tau) * (1 - 2 * tau) / T**2
+    return s, sd, sdd
+
+
+def angular_velocity_matrix_rate(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
+    """Time derivative of :func:`kinematics.angular_velocity_matrix`, (..., 3, 3)."""
+    rpy = np.asarray(rpy, float)
+    rd = np.asarray(rpy_rate, float)
+    b, g = rpy[..., 1], rpy[..., 2]
+    bd, gd = rd[..., 1], rd[..., 2]
+    cb, sb, cg, sg = np.cos(b), np.sin(b), np.cos(g), np.sin(g)
+    Ed = np.zeros(rpy.shape[:-1] + (3, 3))
+    Ed[..., 0, 0] = -sb * cg * bd - cb * sg * gd
+    Ed[..., 1, 0] = -sb * sg * bd + cb * cg * gd
+    Ed[..., 2, 0] = -cb * bd
+    Ed[..., 0, 1] = -cg * gd
+    Ed[..., 1, 1] = -sg * gd
+    return Ed
+
+
+def pose_rates_to_twist_and_acceleration(
+    X: np.ndarray, Xdot: np.ndarray, Xddot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Twist V and its derivative Vdot from pose-coordinate rates. All shapes (..., 6).
+
+    ``V = [xyz_dot, E rpy_dot]``, ``Vdot = [xyz_ddot, E rpy_ddot + Edot rpy_dot]``.
+    """
+    X, Xdot, Xddot = (np.asarray(a, float) for a in (X, Xdot, Xddot))
+    E = kin.angular_velocity_matrix(X[..., 3:])
+    Ed = angular_velocity_matrix_rate(X[..., 3:], Xdot[..., 3:])
+    V = kin.rpy_rates_to_twist(X, Xdot)
+    alpha = np.einsum("...ij,...j->...i", E, Xddot[..., 3:]) + np.einsum("...ij,...j->...i", Ed, Xdot[..., 3:])
+    return V, np.concatenate([Xddot[..., :3], alpha], axis=-1)
+
+
+def evaluate_maneuver(
+    maneuver: Maneuver, home_pose: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Desired pose, twist and acceleration at times t.
+
+    Parameters
+    ----------
+    maneuver : Maneuver
+    home_pose : (6,) start pose X_0 (m, rad)
+    t : (N,) or scalar times, s
+
+    Returns
+    -------
+    X_d : (N, 6) pose [x, y, z, roll, pitch, yaw] (m, rad)
+    V_d : (N, 6) twist [v_WC_W, w_WP_W] (m/s, rad/s)
+    Vdot_d : (N, 6) [a_WC_W, alpha_WP_W] (m/s^2, rad/s^2)
+    (shape (6,) each for scalar t)
+    """
+    t_arr = np.asarray(t, float)
+    s, sd, sdd = quintic_profile(np.atleast_1d(t_arr), maneuver.move_duration_s)
+    d = maneuver.delta
+    X = np.asarray(home_pose, float)[None] + s[:, None] * d
+    V, Vdot = pose_rates_to_twist_and_acceleration(X, sd[:, None] * d, sdd[:, None] * d)
+    if t_arr.ndim == 0:
+        return X[0], V[0], Vdot[0]
+    return X, V, Vdot
+
+
+def check_maneuver_in_workspace(geometry: kin.Geometry, maneuver: Maneuver, samples: int = 201) -> None:
+    """Raise :class:`kinematics.WorkspaceError` if any pose of the move leaves the workspace."""
+    t = np.linspace(0.0, maneuver.move_duration_s, samples)
+    X, _, _ = evaluate_maneuver(maneuver, geometry.home_pose, t)
+    kin.require_in_workspace(geometry, X, what=f"maneuver '{maneuver.name}' pose")
+
+
+def make_trajectory_source(maneuver: Maneuver, home_pose: np.ndarray):
+    """A Drake ``LeafSystem`` with the desired motion as outputs (see :class:`PointingTrajectorySource`)."""
+    return PointingTrajectorySource(maneuver, home_pose)
+
+
+class PointingTrajectorySource(LeafSystem):
+    """Desired motion of the platform centre for a :class:`Maneuver` (no inputs).
+
+    Output ports
+    ------------
+    desired_pose : 6, [x, y, z, roll, pitch, yaw] (m, rad)
+    desired_twist : 6, [v_WC_W, w_WP_W] (m/s, rad/s)
+    desired_acceleration : 6, [a_WC_W, alpha_WP_W] (m/s^2, rad/s^2)
+    """
+
+    def __init__(self, maneuver: Maneuver, home_pose: np.ndarray):
+        super().__init__()
+        self.set_name(f"trajectory_{maneuver.name}")
+        self._maneuver = maneuver
+        self._home = np.asarray(home_pose, float).reshape(6).copy()
+        # The three outputs are one pure function of time, evaluated together and
+        # memoised for the last time asked (not state: it only avoids recomputation).
+        self._memo_time = None
+        self._memo_value = None
+        time_only = {self.time_ticket()}
+        for i, name in enumerate(("desired_pose", "desired_twist", "desired_acceleration")):
+            self.DeclareVectorOutputPort(name, 6, lambda ctx, out, i=i: self._calc(ctx, out, i),
+                                         prerequisites_of_calc=time_only)
+
+    @property
+    def maneuver(self) -> Maneuver:
+        return self._maneuver
+
+    def _calc(self, context, output: BasicVector, which: int) -> None:
+        t = context.get_time()
+        if t != self._memo_time:
+            self._memo_value = evaluate_maneuver(self._maneuver, self._home, t)
+            self._memo_time = t
+        output.SetFromVector(self._memo_value[which])
