@@ -240,6 +240,7 @@ def build_plant(
     if leg_springs:
         for j in legs:
             springs.append(plant.AddForceElement(PrismaticSpring(j, 0.0, scenario.legs.stiffness_n_per_m)))
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity_m_s2, float))
     plant.Finalize()
 
     bushings = []

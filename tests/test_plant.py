@@ -74,3 +74,15 @@ def test_static_hold_force_equals_weight(ap):
 def test_no_springs_option():
     ap = build_plant(load_scenario("paper_k1"), leg_springs=False)
     assert ap.leg_springs == [] and ap.plant.time_step() == 0.0
+
+
+def test_scenario_gravity_is_used():
+    import dataclasses
+
+    s = load_scenario("paper_k1")
+    moon = dataclasses.replace(s, gravity_m_s2=[0.0, 0.0, -1.62])
+    ap = build_plant(moon)
+    ctx = ap.plant.CreateDefaultContext()
+    ap.set_pose(ctx, ap.geometry.home_pose)
+    tau_g = ap.plant.CalcGravityGeneralizedForces(ctx)
+    assert tau_g[ap.platform_v_index[2]] == pytest.approx(-1.62 * s.platform.mass_kg, rel=1e-12)
