@@ -65,8 +65,6 @@ class DrakeInverseDynamics:
         if self.ap.leg_springs:
             raise ValueError("DrakeInverseDynamics needs a plant built with leg_springs=False")
         plant = self.ap.plant
-        # build_plant leaves Drake's default gravity; use the scenario's.
-        plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity_m_s2, float))
         self.plant = plant
         self.context = plant.CreateDefaultContext()
         self.B = self.ap.actuation_matrix
@@ -215,7 +213,6 @@ def simulate_open_loop(scenario: Scenario, t_s: np.ndarray, tau_n: np.ndarray, X
     sc = rigid_loop_scenario(scenario)
     builder = DiagramBuilder()
     ap = build_plant(sc, builder, leg_springs=False)
-    ap.plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity_m_s2, float))
     traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(t_s, np.asarray(tau_n, float).T)
     src = builder.AddSystem(TrajectorySource(traj))
     builder.Connect(src.get_output_port(), ap.plant.get_actuation_input_port())
