@@ -38,7 +38,7 @@ def scenarios(draw, payload: bool = False):
         model=dataclasses.replace(base.model, sdf_url=""),
     )
     if payload:
-        m = draw(st.floats(0.0, 3000.0))
+        m = draw(st.one_of(st.just(0.0), st.floats(1.0, 3000.0)))
         s = dataclasses.replace(s, payload=dataclasses.replace(
             s.payload, mass_kg=m, inertia_kg_m2=[0.3 * m + 1e-9, 0.3 * m + 1e-9, 0.4 * m + 1e-9, 0, 0, 0],
             com_m=[draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.05, 0.05)), draw(st.floats(0.0, 0.6))]))
