@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "info",
     "reproduce",
     "export_sdf",
+    "simulate",
     "sweep",
     "forces",
 ]

@@ -1,0 +1,272 @@
+"""Headless closed-loop runs: simulate, derive the logged signals, write logs and plots.
+
+Tracking error definition
+-------------------------
+Position: ``p_d - p`` of the platform centre C (m, world); the reported
+``max_position_error_m`` is the largest Euclidean norm over the run.
+Rotation: the proper rotation error ``e_R = log(R_d R^T)`` (axis-angle, world,
+the quantity the controller feeds back) expressed as roll, pitch and yaw
+increments at the desired attitude, ``E(rpy_d)^-1 e_R`` (equal to
+``rpy_d - rpy`` to first order). ``max_tracking_error_deg`` is the largest
+absolute value over the run and the three rotations; ``max_rotation_angle_deg``
+is the largest ``|e_R|``.
+
+Bushing override
+----------------
+The shipped scenarios close the loops with 1e10 N/m bushings (chosen for
+modal accuracy). ``SimulationConfig.bushing_stiffness_n_per_m`` (default
+1e9 N/m) replaces it in the simulated plant only, which makes the implicit
+integrator about 30 % faster; the effect on the tracking error of the paper
+maneuver was measured to be below 1e-7 deg and 1e-7 m (see the benchmark).
+Set it to None to simulate the scenario's own bushing.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+
+from antenna_drake import kinematics as kin
+from antenna_drake.control.controller import pose_error, rpy_equivalent_error
+from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
+from antenna_drake.control.wind import WindConfig
+
+
+@dataclasses.dataclass
+class SimulationConfig:
+    """How a closed-loop run is simulated."""
+
+    # Simulated time, s (None: the maneuver's move duration).
+    duration_s: float | None = None
+    # Period of every logger, s.
+    log_period_s: float = 1.0e-3
+    # Integration scheme name for ResetIntegratorFromFlags.
+    integration_scheme: str = "radau3"
+    # Integrator target accuracy, 1.
+    accuracy: float = 1.0e-3
+    # Largest integrator step, s.
+    max_step_s: float = 1.0e-3
+    # Bushing stiffness used in the simulated plant, N/m (None: the scenario's).
+    bushing_stiffness_n_per_m: float | None = 1.0e9
+    # Put the legs' parallel springs in the plant (see diagram.build_closed_loop).
+    leg_springs: bool = False
+    # Wind load (None: no wind).
+    wind: WindConfig | None = None
+
+    def validate(self) -> None:
+        if self.duration_s is not None and not (0 < self.duration_s <= 600):
+            raise ValueError(f"duration_s = {self.duration_s} s is outside the allowed range (0, 600] s")
+        if not (1e-5 <= self.log_period_s <= 1.0):
+            raise ValueError(f"log_period_s = {self.log_period_s} s is outside the allowed range [1e-05, 1] s")
+        if not (1e-10 <= self.accuracy <= 0.1):
+            raise ValueError(f"accuracy = {self.accuracy} is outside the allowed range [1e-10, 0.1]")
+        if not (1e-7 <= self.max_step_s <= 0.1):
+            raise ValueError(f"max_step_s = {self.max_step_s} s is outside the allowed range [1e-07, 0.1] s")
+        k = self.bushing_stiffness_n_per_m
+        if k is not None and not (1e6 <= k <= 1e13):
+            raise ValueError(f"bushing_stiffness_n_per_m = {k} N/m is outside the allowed range [1e6, 1e13] N/m")
+
+
+@dataclasses.dataclass
+class ClosedLoopResult:
+    """Logs (arrays with time along axis 0) and summary of one run."""
+
+    scenario_name: str
+    maneuver: Maneuver
+    config: SimulationConfig
+    logs: dict  # name -> array (T, ...)
+    summary: dict
+    integrator_statistics: dict
+
+
+def scaled_model_scenario(scenario, scale: float):
+    """``scenario`` with platform and payload mass and inertia multiplied by ``scale``."""
+    rp = dataclasses.replace
+    return rp(scenario,
+              platform=rp(scenario.platform, mass_kg=scenario.platform.mass_kg * scale,
+                          inertia_kg_m2=[v * scale for v in scenario.platform.inertia_kg_m2]),
+              payload=rp(scenario.payload, mass_kg=scenario.payload.mass_kg * scale,
+                         inertia_kg_m2=[v * scale for v in scenario.payload.inertia_kg_m2]))
+
+
+def derive_signals(ap, t: np.ndarray, state: np.ndarray, desired_pose: np.ndarray) -> dict:
+    """Platform pose/twist, tracking error, leg lengths, bushing deflections from logged plant states.
+
+    Vectorised over the T samples; ``state`` (T, nq + nv), ``desired_pose`` (T, 6).
+    """
+    from antenna_drake.control.diagram import bushing_deflections_from_state
+
+    nq = ap.plant.num_positions()
+    q, v = state[:, :nq], state[:, nq:]
+    X = q[:, ap.platform_q_index]
+    e = pose_error(desired_pose, X)
+    return {
+        "time_s": t,
+        "desired_pose": desired_pose,
+        "platform_pose": X,
+        "platform_twist": v[:, ap.platform_v_index],
+        "position_error_m": e[:, :3],
+        "rotation_error_vector_rad": e[:, 3:],
+        "rpy_error_rad": rpy_equivalent_error(desired_pose, e),
+        "leg_lengths_m": ap.home_lengths_m + q[:, ap.leg_q_index],
+        "bushing_deflection_m": bushing_deflections_from_state(ap, q),
+    }
+
+
+def simulate_closed_loop(scenario, maneuver: "Maneuver | str" = "paper", config: SimulationConfig | None = None,
+                         *, controller_model=None, meshcat=None) -> ClosedLoopResult:
+    """Run the Fig. 11 closed loop headless and return its logs and summary.
+
+    Parameters
+    ----------
+    scenario : Scenario (gains in ``scenario.controller``).
+    maneuver : a :class:`Maneuver` or a shipped maneuver name.
+    config : SimulationConfig (defaults when None).
+    controller_model : the controller's model; default ``ClosedFormModel(scenario)``.
+    meshcat : optional Meshcat instance (records an animation; see ``write_animation_html``).
+    """
+    from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+
+    from antenna_drake.closed_form import ClosedFormModel
+    from antenna_drake.control.diagram import build_closed_loop
+
+    config = SimulationConfig() if config is None else config
+    config.validate()
+    scenario.controller.validate()
+    maneuver = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
+    check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    duration = maneuver.move_duration_s if config.duration_s is None else float(config.duration_s)
+    model = ClosedFormModel(scenario) if controller_model is None else controller_model
+    plant_scenario = scenario
+    if config.bushing_stiffness_n_per_m is not None and \
+            config.bushing_stiffness_n_per_m != scenario.bushing.force_stiffness_n_per_m:
+        plant_scenario = dataclasses.replace(
+            scenario, bushing=dataclasses.replace(scenario.bushing,
+                                                  force_stiffness_n_per_m=config.bushing_stiffness_n_per_m),
+            model=dataclasses.replace(scenario.model, sdf_url=""))
+    cl = build_closed_loop(plant_scenario, maneuver, model, wind=config.wind, leg_springs=config.leg_springs,
+                           log_period_s=config.log_period_s, meshcat=meshcat)
+    sim = Simulator(cl.diagram)
+    ctx = sim.get_mutable_context()
+    cl.plant.set_pose(cl.plant.plant.GetMyMutableContextFromRoot(ctx), scenario.home_pose)
+    integ = ResetIntegratorFromFlags(sim, config.integration_scheme, config.max_step_s)
+    integ.set_target_accuracy(config.accuracy)
+    if cl.meshcat_visualizer is not None:
+        cl.meshcat_visualizer.StartRecording()
+    wall0 = time.perf_counter()
+    sim.Initialize()
+    sim.AdvanceTo(duration)
+    wall = time.perf_counter() - wall0
+    if cl.meshcat_visualizer is not None:
+        cl.meshcat_visualizer.StopRecording()
+        cl.meshcat_visualizer.PublishRecording()
+
+    raw = {k: lg.FindLog(ctx) for k, lg in cl.loggers.items()}
+    t = raw["plant_state"].sample_times()
+    logs = derive_signals(cl.plant, t, raw["plant_state"].data().T, raw["desired_pose"].data().T)
+    logs["actuator_forces_n"] = raw["actuator_forces"].data().T
+    logs["commanded_forces_n"] = raw["commanded_forces"].data().T
+    logs["saturated"] = raw["saturated"].data().T[:, 0]
+    if "wind_wrench" in raw:
+        logs["wind_wrench"] = raw["wind_wrench"].data().T
+    stats = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in integ.GetStatisticsSummary()}
+    return ClosedLoopResult(scenario.name, maneuver, config, logs, summarize(logs, duration, wall), stats)
+
+
+def summarize(logs: dict, duration_s: float, wall_time_s: float) -> dict:
+    """The run's headline numbers (JSON-ready)."""
+    rpy_deg = np.degrees(np.abs(logs["rpy_error_rad"]))
+    return {
+        "max_tracking_error_deg": float(rpy_deg.max()),
+        "max_tracking_error_rpy_deg": rpy_deg.max(axis=0).tolist(),
+        "max_rotation_angle_deg": float(np.degrees(np.linalg.norm(logs["rotation_error_vector_rad"], axis=1).max())),
+        "max_position_error_m": float(np.linalg.norm(logs["position_error_m"], axis=1).max()),
+        "max_actuator_force_n": float(np.abs(logs["actuator_forces_n"]).max()),
+        "max_bushing_deflection_m": float(np.linalg.norm(logs["bushing_deflection_m"], axis=-1).max()),
+        "saturated": bool(np.any(logs["saturated"] > 0)),
+        "saturated_fraction": float(np.mean(logs["saturated"] > 0)),
+        "simulated_time_s": float(duration_s),
+        "wall_time_s": float(wall_time_s),
+        "real_time_factor": float(duration_s / wall_time_s) if wall_time_s > 0 else float("inf"),
+    }
+
+
+# ----------------------------------------------------------------------
+# Output files
+# ----------------------------------------------------------------------
+def _csv_columns(logs: dict) -> tuple[list[str], np.ndarray]:
+    names, cols = [], []
+    labels = {
+        "desired_pose": ["x_d_m", "y_d_m", "z_d_m", "roll_d_rad", "pitch_d_rad", "yaw_d_rad"],
+        "platform_pose": ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"],
+        "position_error_m": ["ex_m", "ey_m", "ez_m"],
+        "rpy_error_rad": ["e_roll_rad", "e_pitch_rad", "e_yaw_rad"],
+        "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(6)],
+        "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(6)],
+    }
+    names.append("time_s")
+    cols.append(logs["time_s"][:, None])
+    for key, lab in labels.items():
+        names += lab
+        cols.append(logs[key])
+    names += [f"bushing{i + 1}_deflection_m" for i in range(6)]
+    cols.append(np.linalg.norm(logs["bushing_deflection_m"], axis=-1))
+    names.append("saturated")
+    cols.append(logs["saturated"][:, None])
+    if "wind_wrench" in logs:
+        names += ["wind_fx_n", "wind_fy_n", "wind_fz_n", "wind_nx_n_m", "wind_ny_n_m", "wind_nz_n_m"]
+        cols.append(logs["wind_wrench"])
+    return names, np.hstack(cols)
+
+
+def write_results(result: ClosedLoopResult, out_dir, scenario, extra_metadata: dict | None = None) -> dict:
+    """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` and plots.
+
+    ``out_dir`` must already be prepared (``antenna_drake.io.prepare_output_dir``).
+    Every file is written atomically. Returns {file kind: path}.
+    """
+    import io as _io
+    from pathlib import Path
+
+    from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+    from antenna_drake.metadata import run_metadata
+
+    out = Path(out_dir)
+    buf = _io.BytesIO()
+    np.savez_compressed(buf, **result.logs)
+    files = {"npz": atomic_write_bytes(out / "closed_loop.npz", buf.getvalue())}
+    names, table = _csv_columns(result.logs)
+    sbuf = _io.StringIO()
+    np.savetxt(sbuf, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    files["csv"] = atomic_write_text(out / "closed_loop.csv", sbuf.getvalue())
+    cfg = dataclasses.asdict(result.config)
+    meta = run_metadata(scenario, seed=None if result.config.wind is None else result.config.wind.seed, extra={
+        "maneuver": dataclasses.asdict(result.maneuver),
+        "simulation": cfg,
+        "controller": dataclasses.asdict(scenario.controller),
+        "integrator_statistics": result.integrator_statistics,
+        "summary": result.summary,
+        "tracking_error_definition": "position: p_d - p (world); rotation: E(rpy_d)^-1 log(R_d R^T), deg per "
+                                     "roll/pitch/yaw",
+        **(extra_metadata or {}),
+    })
+    files["metadata"] = atomic_write_json(out / "metadata.json", meta)
+    files["summary"] = atomic_write_json(out / "summary.json", result.summary)
+    from antenna_drake.control.plots import plot_actuator_forces, plot_tracking_error
+
+    for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
+        fig = fn(result)
+        b = _io.BytesIO()
+        fig.savefig(b, format="png", dpi=110)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+        files[name] = atomic_write_bytes(out / f"{name}.png", b.getvalue())
+    return {k: str(v) for k, v in files.items()}
+
+
+def write_animation_html(meshcat, path) -> str:
+    """Write the recorded Meshcat animation as one self-contained HTML file (atomic)."""
+    from antenna_drake.io import atomic_write_text
+
+    return str(atomic_write_text(path, meshcat.StaticHtml()))
