@@ -26,6 +26,8 @@ COMMAND_MODULES = [
     "simulate",
     "sweep",
     "forces",
+    "modal",
+    "frf",
 ]
 
 

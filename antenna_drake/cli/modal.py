@@ -1,0 +1,77 @@
+"""``antenna-drake modal``: natural frequencies and mode labels at a pose."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from antenna_drake.cli.common import (
+    CommandResult,
+    UsageError,
+    add_json_argument,
+    add_scenario_argument,
+    finite_float,
+    load_scenario_arg,
+)
+
+NAME = "modal"
+HELP = "modal analysis at a pose: natural frequencies, damping ratios, mode shapes and labels"
+
+
+def add_pose_arguments(parser) -> None:
+    """--roll-deg, --pitch-deg, --leg-stiffness (shared with ``frf``)."""
+    parser.add_argument("--roll-deg", type=finite_float("--roll-deg", -90.0, 90.0, lo_open=True, hi_open=True),
+                        default=0.0, help="platform roll from the initial position, deg (default 0)")
+    parser.add_argument("--pitch-deg", type=finite_float("--pitch-deg", -90.0, 90.0, lo_open=True, hi_open=True),
+                        default=0.0, help="platform pitch from the initial position, deg (default 0)")
+    parser.add_argument("--leg-stiffness", type=finite_float("--leg-stiffness", 0.0, math.inf, lo_open=True),
+                        default=None, metavar="N_PER_M",
+                        help="axial leg stiffness, N/m, in (0, inf) (default: the scenario's)")
+    parser.add_argument("--method", choices=("linearize", "rigid_loop"), default="linearize",
+                        help="Drake Linearize of the bushing plant (default) or the rigid-loop model")
+
+
+def add_arguments(parser):
+    add_scenario_argument(parser)
+    add_pose_arguments(parser)
+    add_json_argument(parser)
+
+
+def analyse_from_args(args):
+    """(analyser, ModalResult) for the parsed pose options; bad poses raise WorkspaceError."""
+    from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
+
+    scenario = load_scenario_arg(args)
+    an = ModalAnalyser(scenario)
+    X = pose_from_angles(an, args.roll_deg, args.pitch_deg)
+    try:
+        return an, an.analyse(X, leg_stiffness=args.leg_stiffness, method=args.method)
+    except ValueError as e:
+        from antenna_drake.kinematics import WorkspaceError
+
+        if isinstance(e, WorkspaceError):
+            raise UsageError(f"--roll-deg {args.roll_deg:g} --pitch-deg {args.pitch_deg:g}: {e}") from None
+        raise
+
+
+def run(args) -> CommandResult:
+    an, r = analyse_from_args(args)
+    data = {"scenario": an.scenario.name, "roll_deg": args.roll_deg, "pitch_deg": args.pitch_deg, **r.summary()}
+    lines = [
+        f"scenario {an.scenario.name}, roll {args.roll_deg:g} deg, pitch {args.pitch_deg:g} deg, "
+        f"leg stiffness {r.leg_stiffness_n_per_m:.4g} N/m, method {r.method}",
+        f"{'mode':>4} {'frequency_hz':>13} {'damping':>9}  label    shape [x y z, r*roll r*pitch r*yaw] (unit norm, r = platform joint radius)",
+    ]
+    for j in range(r.frequencies_hz.size):
+        sh = r.mode_shapes[:, j] * np.array([1, 1, 1] + [an.geometry.characteristic_length_m] * 3)
+        lines.append(f"{j + 1:>4} {r.frequencies_hz[j]:>13.4f} {r.damping_ratios[j]:>9.2e}  {r.labels[j]:<8} "
+                     + " ".join(f"{v:6.3f}" for v in sh))
+    if np.isfinite(r.lowest_closure_mode_hz):
+        lines.append(f"lowest closure (bushing) mode {r.lowest_closure_mode_hz:.1f} Hz, "
+                     f"separation ratio {r.separation_ratio:.1f}")
+    else:
+        lines.append("rigid-loop model: no closure modes")
+    lines.append(f"equilibrium residual {r.equilibrium_residual_n:.2e} N; leg forces "
+                 + ", ".join(f"{v:.1f}" for v in r.leg_forces_n) + " N")
+    return CommandResult(data, "\n".join(lines))
