@@ -46,7 +46,7 @@ class JointLayout:
     """
 
     # Radius of the base joint circle (plane z = 0 of the world frame), m.
-    base_radius_m: float = 0.85
+    base_radius_m: float = 1.00
     # Angle of the first base pair's centre from the world x axis, deg.
     base_pair_center_deg: float = 0.0
     # Angular separation of the two joints of a base pair, deg.

@@ -5,7 +5,7 @@
 name: paper_k1
 description: "Paper mechanism, leg stiffness K1 = 2e7 N/m, no load (geometry assumed)"
 layout:                              # assumed symmetric 6-6 layout
-  base_radius_m: 0.85
+  base_radius_m: 1.00
   base_pair_center_deg: 0.0
   base_pair_separation_deg: 24.0
   platform_radius_m: 0.55
