@@ -497,13 +497,14 @@ class ModalMetric(Metric):
         an = ctx.cache["modal_analyser"]
         out = {c: np.full(X.shape[0], np.nan) for c in self.columns}
         errors = {}
+        results = ctx.cache["modal_results"] = {"method": self.method}  # reused by the FRF metric
         for i, x in enumerate(X):  # one Drake evaluation per pose
             try:
                 r = an.analyse(x, method=self.method)
             except Exception as e:
                 errors[i] = f"{type(e).__name__}: {e}"
                 continue
-            ctx.cache["last_modal_result"] = r
+            results[x.tobytes()] = r
             for j in range(6):
                 out[f"freq_{j + 1}_hz"][i] = r.frequencies_hz[j]
             out["lowest_closure_mode_hz"][i] = r.lowest_closure_mode_hz
@@ -512,9 +513,67 @@ class ModalMetric(Metric):
         return out
 
 
+class HarmonicMetric(Metric):
+    """Peak harmonic response at the platform centre (:mod:`antenna_drake.analysis.frf`).
+
+    A harmonic force of ``amplitude_n`` along world x, y and z at C, modal
+    damping ratio ``damping_ratio`` on every mode, frequencies
+    [0, ``f_max_hz``]; each resonance peak is located exactly (not on a grid).
+    Columns: ``peak_response_{x,y,z}_mm`` (mm, displacement amplitude along
+    the force), ``peak_response_max_mm`` and its ``peak_response_frequency_hz``.
+    Uses the modal result of the ``modal`` metric when both run (same method).
+    """
+
+    name = "harmonic"
+    columns = ("peak_response_x_mm", "peak_response_y_mm", "peak_response_z_mm", "peak_response_max_mm",
+               "peak_response_frequency_hz")
+
+    def __init__(self, amplitude_n: float = 500.0, damping_ratio: float = 0.02, f_max_hz: float = 100.0,
+                 method: str = "rigid_loop"):
+        checks = (("--frf-amplitude-n", amplitude_n, 0.0, 1e9), ("--frf-damping-ratio", damping_ratio, 0.0, 1.0),
+                  ("--frf-max-hz", f_max_hz, 0.0, 1e6))
+        for opt, v, lo, hi in checks:
+            if not (math.isfinite(v) and lo < v < hi) and not (opt == "--frf-damping-ratio" and v == 0.0):
+                raise SweepSpecError(f"{opt} = {v:g} is outside the allowed range ({lo:g}, {hi:g})")
+        if method not in ("rigid_loop", "linearize"):
+            raise SweepSpecError(f"--modal-method = {method!r}: allowed values are rigid_loop, linearize")
+        self.amplitude_n, self.damping_ratio, self.f_max_hz = float(amplitude_n), float(damping_ratio), float(f_max_hz)
+        self.method = method
+
+    def evaluate(self, ctx, X):
+        from antenna_drake.analysis.frf import harmonic_response
+
+        cached = ctx.cache.get("modal_results", {})
+        if cached.get("method") != self.method:
+            cached = {}
+        if "modal_analyser" not in ctx.cache:
+            from antenna_drake.analysis.modal import ModalAnalyser
+
+            ctx.cache["modal_analyser"] = ModalAnalyser(ctx.scenario)
+        an = ctx.cache["modal_analyser"]
+        out = {c: np.full(X.shape[0], np.nan) for c in self.columns}
+        errors = {}
+        for i, x in enumerate(X):
+            try:
+                r = cached.get(x.tobytes()) or an.analyse(x, method=self.method)
+                h = harmonic_response(r, amplitude_n=self.amplitude_n, damping_ratio=self.damping_ratio,
+                                      f_min_hz=0.0, f_max_hz=self.f_max_hz, num_frequencies=2)
+            except Exception as e:
+                errors[i] = f"{type(e).__name__}: {e}"
+                continue
+            for j, d in enumerate("xyz"):
+                out[f"peak_response_{d}_mm"][i] = h.peak_amplitude_mm[j]
+            j = int(np.argmax(h.peak_amplitude_mm))
+            out["peak_response_max_mm"][i] = h.peak_amplitude_mm[j]
+            out["peak_response_frequency_hz"][i] = h.peak_frequency_hz[j]
+        out["_errors"] = errors
+        return out
+
+
 #: Metric classes by name (more are registered below when their modules exist).
 METRICS: dict[str, type] = {"kinematics": KinematicsMetric, "static_forces": StaticForcesMetric,
-                            "dynamic_forces": DynamicForcesMetric, "modal": ModalMetric}
+                            "dynamic_forces": DynamicForcesMetric, "modal": ModalMetric,
+                            "harmonic": HarmonicMetric}
 DEFAULT_METRICS: tuple[str, ...] = ("kinematics",)
 
 

@@ -288,7 +288,7 @@ def test_modal_metric_frequencies_scale_with_sqrt_of_leg_stiffness_without_gravi
     s0 = dataclasses.replace(scenario_k1, gravity_m_s2=[0.0, 0.0, 0.0])
     spec = sw.make_spec(["leg_stiffness_n_per_m=2e7:3e7:2", "roll_deg=-15:15:3", "pitch_deg=0:10:2"])
     res = sw.run_sweep(spec, s0, tmp_path / "m.csv", metrics=["modal"], chunk_size=4, progress=False)
-    assert res.status_counts["ok"] == 12
+    assert res.status_counts["ok"] == 12, sw.load_sweep_csv(res.output_path)["reason"][:2]
     d = sw.load_sweep_csv(res.output_path)
     f = np.stack([d[f"freq_{i}_hz"] for i in range(1, 7)], axis=1)
     k1, k2 = d["leg_stiffness_n_per_m"] == 2e7, d["leg_stiffness_n_per_m"] == 3e7
@@ -341,3 +341,26 @@ def test_workspace_map_needs_a_slice_when_more_parameters_vary(tmp_path, scenari
     assert np.all(heavy > light)
     with pytest.raises(ValueError, match="not a column"):
         wm.grid_values(res.output_path, "freq_1_hz")
+
+
+def test_harmonic_metric_peaks_sit_at_the_damped_resonance_and_scale_with_one_over_zeta(tmp_path, scenario_k1):
+    spec = sw.make_spec(["roll_deg=-10:10:3", "pitch_deg=0:10:2"])
+    cols = {}
+    for zeta in (0.02, 0.01):
+        m = sw.make_metrics(["modal", "harmonic"], {"harmonic": {"damping_ratio": zeta}})
+        res = sw.run_sweep(spec, scenario_k1, tmp_path / f"h{zeta}.csv", metrics=m, progress=False)
+        assert res.status_counts["ok"] == 6
+        cols[zeta] = sw.load_sweep_csv(res.output_path)
+    d = cols[0.02]
+    f = np.stack([d[f"freq_{i}_hz"] for i in range(1, 7)], axis=1)
+    # A lightly damped displacement peak sits near f_n sqrt(1 - 2 zeta^2) of one of the modes below 100 Hz
+    # (within 1 %: the neighbouring mode, 10 % away, shifts it slightly; a wrong mode is >= 8 % off).
+    for i in range(6):
+        fp = d["peak_response_frequency_hz"][i]
+        assert np.min(np.abs(f[i] * math.sqrt(1 - 2 * 0.02**2) - fp)) < 1e-2 * fp
+        assert d["peak_response_max_mm"][i] == max(d[f"peak_response_{a}_mm"][i] for a in "xyz")
+    # Near resonance the amplitude is ~ F / (2 zeta k_modal): halving zeta doubles the peak.
+    ratio = cols[0.01]["peak_response_max_mm"] / d["peak_response_max_mm"]
+    np.testing.assert_allclose(ratio, 2.0, rtol=0.03)
+    with pytest.raises(sw.SweepSpecError, match="--frf-damping-ratio = 1.5 is outside"):
+        sw.make_metrics(["harmonic"], {"harmonic": {"damping_ratio": 1.5}})

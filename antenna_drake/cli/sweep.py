@@ -67,6 +67,15 @@ def add_arguments(parser):
                         help="dynamic_forces: angular rate through each pose, deg/s (default 20)")
     parser.add_argument("--swing-accel-deg-s2", type=finite_float("--swing-accel-deg-s2", 0, 3600), default=40.0,
                         help="dynamic_forces: angular acceleration at each pose, deg/s^2 (default 40)")
+    parser.add_argument("--modal-method", choices=["rigid_loop", "linearize"], default="rigid_loop",
+                        help="modal/harmonic: rigid_loop (fast, no closure modes) or linearize (Drake "
+                             "Linearize of the bushing plant, gives lowest_closure_mode_hz)")
+    parser.add_argument("--frf-amplitude-n", type=finite_float("--frf-amplitude-n", 0, 1e9, lo_open=True),
+                        default=500.0, help="harmonic: force amplitude at C along x, y, z, N (default 500)")
+    parser.add_argument("--frf-damping-ratio", type=finite_float("--frf-damping-ratio", 0, 1, hi_open=True),
+                        default=0.02, help="harmonic: modal damping ratio (default 0.02)")
+    parser.add_argument("--frf-max-hz", type=finite_float("--frf-max-hz", 0, 1e6, lo_open=True), default=100.0,
+                        help="harmonic: upper end of the frequency range, Hz (default 100)")
     parser.add_argument("--maps", default=None, metavar="FOLDER",
                         help="also write workspace heat maps (first frequency, max actuator force) to "
                              "FOLDER/workspace_maps.png; needs a sweep over exactly roll_deg and pitch_deg")
@@ -86,6 +95,11 @@ def run(args) -> CommandResult:
         if "dynamic_forces" in names:
             settings["dynamic_forces"] = {"swing_rate_deg_s": args.swing_rate_deg_s,
                                           "swing_accel_deg_s2": args.swing_accel_deg_s2}
+        if "modal" in names:
+            settings["modal"] = {"method": args.modal_method}
+        if "harmonic" in names:
+            settings["harmonic"] = {"method": args.modal_method, "amplitude_n": args.frf_amplitude_n,
+                                    "damping_ratio": args.frf_damping_ratio, "f_max_hz": args.frf_max_hz}
         metrics = sw.make_metrics(names, settings)
     except sw.SweepSpecError as e:
         raise UsageError(str(e)) from None
