@@ -108,6 +108,7 @@ class HarmonicModel:
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 raise ValueError(f"{name} must be 3 finite numbers (m, platform frame); got {v!r}")
         self.modal, self.damping, self.zeta = modal, damping, zeta
+        self._LR = None
         T_in = _point_map(modal.pose, fp) @ modal.S  # (3, n) force -> generalized force is T_in^T
         T_out = _point_map(modal.pose, rp) @ modal.S
         if damping == "modal":
@@ -136,16 +137,27 @@ class HarmonicModel:
         den = 1j * w[:, None] - self._lam[None, :]
         return np.einsum("in,fn,nj->fij", self._L, 1.0 / den, self._R)
 
-    def amplitude_m_per_n(self, frequencies_hz, direction: int) -> np.ndarray:
-        """|H_dd| (m/N) for direction index d at the given frequencies."""
-        w = 2 * np.pi * np.atleast_1d(np.asarray(frequencies_hz, float))
-        L, R = self._L[direction], self._R[:, direction]
+    def _inv_den(self, f_hz: np.ndarray) -> np.ndarray:
+        w = 2 * np.pi * f_hz.reshape(-1, 1)
         if self.damping == "modal":
             wi = self._w
-            den = wi[None, :] ** 2 - w[:, None] ** 2 + 2j * self.zeta * wi[None, :] * w[:, None]
+            den = (wi**2)[None, :] - w**2 + (2j * self.zeta * wi)[None, :] * w
         else:
-            den = 1j * w[:, None] - self._lam[None, :]
-        return np.abs((1.0 / den) @ (L * R))
+            den = 1j * w - self._lam[None, :]
+        return 1.0 / den
+
+    def amplitude_m_per_n(self, frequencies_hz, direction: int) -> np.ndarray:
+        """|H_dd| (m/N) for direction index d; frequencies of any shape (Hz), same shape out."""
+        f = np.asarray(frequencies_hz, float)
+        LR = np.ascontiguousarray(self._L[direction] * self._R[:, direction], dtype=complex)
+        return np.abs(self._inv_den(f) @ LR).reshape(f.shape)
+
+    def collocated_amplitudes_m_per_n(self, frequencies_hz) -> np.ndarray:
+        """|H_dd| (m/N) for d = x, y, z at once: (n_f, 3)."""
+        f = np.asarray(frequencies_hz, float).ravel()
+        if self._LR is None:
+            self._LR = np.ascontiguousarray((self._L * self._R.T).T, dtype=complex)  # (n_modes, 3)
+        return np.abs(self._inv_den(f) @ self._LR)
 
     def resonance_frequencies_hz(self) -> np.ndarray:
         if self.damping == "modal":
@@ -153,31 +165,42 @@ class HarmonicModel:
         lam = self._lam[self._lam.imag > 0]
         return np.sort(np.abs(lam)) / (2 * np.pi)
 
-    def exact_peaks(self, direction: int, f_min_hz: float, f_max_hz: float) -> list:
-        """Every local maximum of |H_dd| inside (f_min, f_max): list of (f_hz, |H| m/N), largest first."""
-        from scipy.optimize import minimize_scalar
+    def exact_peaks(self, direction: int, f_min_hz: float, f_max_hz: float,
+                    points: int = 17, iterations: int = 12) -> list:
+        """Every local maximum of |H_dd| inside (f_min, f_max): list of (f_hz, |H| m/N), largest first.
 
+        Around each natural frequency (bracket +-3 zeta) the maximum is
+        located by a vectorised zoom: ``points`` samples, keep the two
+        neighbours of the best, repeat; the bracket shrinks by
+        ``(points - 1) / 2`` per iteration (8^12 ~ 7e10 here), far below any
+        frequency grid.
+        """
+        zeta_b = max(self.zeta, 2e-3) if self.damping == "modal" else 0.05
+        fn = self.resonance_frequencies_hz()
+        fn = fn[(fn * (1 + 3 * zeta_b) > f_min_hz) & (fn * (1 - 3 * zeta_b) < f_max_hz) & (fn > 0)]
+        if fn.size == 0:
+            return []
+        lo = np.maximum(f_min_hz, fn * (1 - 3 * zeta_b))
+        hi = np.minimum(f_max_hz, fn * (1 + 3 * zeta_b))
+        lo0, hi0 = lo.copy(), hi.copy()
+        t = np.linspace(0.0, 1.0, points)
+        rows = np.arange(fn.size)
+        for _ in range(iterations):
+            grid = lo[:, None] + (hi - lo)[:, None] * t[None, :]
+            a = self.amplitude_m_per_n(grid, direction)
+            k = np.argmax(a, axis=1)
+            f_best = grid[rows, k]
+            lo = grid[rows, np.maximum(k - 1, 0)]
+            hi = grid[rows, np.minimum(k + 1, points - 1)]
+        a_best = self.amplitude_m_per_n(f_best, direction)
+        # A local maximum strictly inside its first bracket and the range.
+        tol = 1e-9 * f_best
+        interior = (f_best - lo0 > 1e3 * tol) & (hi0 - f_best > 1e3 * tol)
+        interior &= (f_best > f_min_hz + tol) & (f_best < f_max_hz - tol)
         out = []
-        zeta_b = max(self.zeta, 1e-3) if self.damping == "modal" else 0.05
-        for fn in self.resonance_frequencies_hz():
-            if not (f_min_hz < fn * (1 + 3 * zeta_b) and fn * (1 - 3 * zeta_b) < f_max_hz):
-                continue
-            lo = max(f_min_hz, fn * (1 - 3 * zeta_b))
-            hi = min(f_max_hz, fn * (1 + 3 * zeta_b))
-            if hi <= lo:
-                continue
-            res = minimize_scalar(lambda f: -self.amplitude_m_per_n([f], direction)[0], bounds=(lo, hi),
-                                  method="bounded", options={"xatol": 1e-10 * fn})
-            f = float(res.x)
-            a = float(-res.fun)
-            # A true interior local maximum (not pinned at the bracket or range ends).
-            eps = 1e-6 * f
-            if f - eps <= f_min_hz or f + eps >= f_max_hz:
-                continue
-            nb = self.amplitude_m_per_n([f - eps * 10, f + eps * 10], direction)
-            if a >= nb.max() and not any(abs(f - g) < 1e-7 * f for g, _ in out):
-                out.append((f, a))
-        out.sort(key=lambda t: -t[1])
+        for f, a_ in sorted(zip(f_best[interior], a_best[interior]), key=lambda p: -p[1]):
+            if not any(abs(f - g) < 1e-6 * f for g, _ in out):
+                out.append((float(f), float(a_)))
         return out
 
 
@@ -237,8 +260,11 @@ def harmonic_response(
     k = [DIRECTIONS.index(d) for d in dirs]
     amp = np.empty((len(k), f.size))
     peaks, pf, pa, gf, ga, st = [], [], [], [], [], []
+    A_all = hm.collocated_amplitudes_m_per_n(f)
+    A_grid = hm.collocated_amplitudes_m_per_n(grid) if grid.size else None
+    A_0 = hm.collocated_amplitudes_m_per_n([0.0])[0]
     for row, d in enumerate(k):
-        a = hm.amplitude_m_per_n(f, d)
+        a = A_all[:, d]
         amp[row] = a * F * 1e3
         pk = hm.exact_peaks(d, f0, f1)
         peaks.append([{"frequency_hz": fp, "amplitude_mm": ap_ * F * 1e3} for fp, ap_ in pk])
@@ -247,13 +273,13 @@ def harmonic_response(
         pf.append(best[0])
         pa.append(best[1] * F * 1e3)
         if grid.size:
-            ag = hm.amplitude_m_per_n(grid, d)
+            ag = A_grid[:, d]
             gf.append(grid[int(np.argmax(ag))])
             ga.append(float(np.max(ag)) * F * 1e3)
         else:
             gf.append(np.nan)
             ga.append(np.nan)
-        st.append(hm.amplitude_m_per_n([0.0], d)[0] * F * 1e3)
+        st.append(A_0[d] * F * 1e3)
     return FrfResult(
         frequencies_hz=f, directions=dirs, amplitude_mm=amp, peaks=peaks,
         peak_frequency_hz=np.array(pf), peak_amplitude_mm=np.array(pa),

@@ -427,3 +427,30 @@ def pose_from_angles(analyser_or_geometry, roll_deg: float = 0.0, pitch_deg: flo
     X[3] += np.radians(roll_deg)
     X[4] += np.radians(pitch_deg)
     return X
+
+
+def frequency_map(analyser: ModalAnalyser, roll_deg, pitch_deg, *, leg_stiffness=None,
+                  method: str = "rigid_loop", num_modes: int = 1) -> np.ndarray:
+    """Lowest ``num_modes`` natural frequencies (Hz) over a roll x pitch grid.
+
+    Parameters
+    ----------
+    roll_deg, pitch_deg : 1-D arrays (deg) from the initial position.
+    Returns
+    -------
+    (len(roll_deg), len(pitch_deg), num_modes) Hz; NaN where the pose is outside the workspace.
+    """
+    roll = np.asarray(roll_deg, float).ravel()
+    pitch = np.asarray(pitch_deg, float).ravel()
+    if not 1 <= int(num_modes) <= MOBILITY:
+        raise ValueError(f"num_modes = {num_modes} is outside the allowed range [1, {MOBILITY}]")
+    R, P = np.meshgrid(roll, pitch, indexing="ij")
+    X = np.tile(analyser.home_pose, (R.size, 1))
+    X[:, 3] += np.radians(R.ravel())
+    X[:, 4] += np.radians(P.ravel())
+    ok = kin.check_workspace(analyser.geometry, X).feasible  # one batched check
+    out = np.full((R.size, int(num_modes)), np.nan)
+    for i in np.flatnonzero(ok):
+        r = analyser.analyse(X[i], leg_stiffness=leg_stiffness, method=method, check_workspace=False)
+        out[i] = r.frequencies_hz[: int(num_modes)]
+    return out.reshape(R.shape + (int(num_modes),))
