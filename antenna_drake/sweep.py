@@ -570,10 +570,47 @@ class HarmonicMetric(Metric):
         return out
 
 
+class TrackingMetric(Metric):
+    """Closed-loop tracking of a manoeuvre (:func:`antenna_drake.control.simulate.simulate_closed_loop`).
+
+    One headless simulation per scenario group (the manoeuvre starts at the
+    home pose, so pose parameters do not enter: every sample of a scenario
+    gets the same values). Opt-in (seconds per scenario). Columns:
+    ``max_tracking_error_deg`` (largest roll/pitch/yaw error, deg),
+    ``max_position_error_m`` (m), ``closed_loop_max_force_n`` (N),
+    ``closed_loop_real_time_factor`` (1; a timing, not a result of the model).
+    """
+
+    name = "tracking"
+    columns = ("max_tracking_error_deg", "max_position_error_m", "closed_loop_max_force_n",
+               "closed_loop_real_time_factor")
+
+    def __init__(self, maneuver: str = "paper", duration_s: float | None = None):
+        if duration_s is not None and not (math.isfinite(duration_s) and 0 < duration_s <= 3600):
+            raise SweepSpecError(f"--tracking-duration-s = {duration_s:g} is outside the allowed range (0, 3600] s")
+        self.maneuver, self.duration_s = str(maneuver), duration_s
+
+    def evaluate(self, ctx, X):
+        key = ("tracking", self.maneuver, self.duration_s)
+        if key not in ctx.cache:
+            from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
+
+            r = simulate_closed_loop(ctx.scenario, self.maneuver, SimulationConfig(duration_s=self.duration_s))
+            ctx.cache[key] = r.summary
+        sm = ctx.cache[key]
+        n = X.shape[0]
+        return {"max_tracking_error_deg": np.full(n, sm["max_tracking_error_deg"]),
+                "max_position_error_m": np.full(n, sm["max_position_error_m"]),
+                "closed_loop_max_force_n": np.full(n, sm["max_actuator_force_n"]),
+                "closed_loop_real_time_factor": np.full(n, sm["real_time_factor"])}
+
+
 #: Metric classes by name (more are registered below when their modules exist).
 METRICS: dict[str, type] = {"kinematics": KinematicsMetric, "static_forces": StaticForcesMetric,
                             "dynamic_forces": DynamicForcesMetric, "modal": ModalMetric,
-                            "harmonic": HarmonicMetric}
+                            "harmonic": HarmonicMetric, "tracking": TrackingMetric}
+#: What ``antenna-drake sweep`` evaluates without ``--metrics`` (tracking is opt-in: seconds per scenario).
+CLI_DEFAULT_METRICS: tuple[str, ...] = ("kinematics", "static_forces", "dynamic_forces", "modal", "harmonic")
 DEFAULT_METRICS: tuple[str, ...] = ("kinematics",)
 
 

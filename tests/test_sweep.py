@@ -364,3 +364,17 @@ def test_harmonic_metric_peaks_sit_at_the_damped_resonance_and_scale_with_one_ov
     np.testing.assert_allclose(ratio, 2.0, rtol=0.03)
     with pytest.raises(sw.SweepSpecError, match="--frf-damping-ratio = 1.5 is outside"):
         sw.make_metrics(["harmonic"], {"harmonic": {"damping_ratio": 1.5}})
+
+
+def test_tracking_metric_runs_one_closed_loop_per_scenario(tmp_path, scenario_k1):
+    m = sw.make_metrics(["tracking"], {"tracking": {"duration_s": 0.05}})
+    spec = sw.make_spec(["payload_mass_kg=0:300:2", "roll_deg=0:5:2"])
+    res = sw.run_sweep(spec, scenario_k1, tmp_path / "t.csv", metrics=m, progress=False)
+    assert res.status_counts["ok"] == 4
+    d = sw.load_sweep_csv(res.output_path)
+    light, heavy = d["payload_mass_kg"] == 0, d["payload_mass_kg"] == 300
+    for col in ("max_tracking_error_deg", "closed_loop_max_force_n"):
+        assert np.all(np.isfinite(d[col]))
+        assert np.unique(d[col][light]).size == 1 and np.unique(d[col][heavy]).size == 1
+    # holding 300 kg more needs more force: at least its weight shared by six legs
+    assert d["closed_loop_max_force_n"][heavy][0] - d["closed_loop_max_force_n"][light][0] > 300 * 9.81 / 6

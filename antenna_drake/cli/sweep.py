@@ -55,7 +55,7 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=_seed, default=0, help="seed of the random draws (default 0)")
     parser.add_argument("--metrics", default=None, metavar="LIST",
                         help=f"comma-separated metrics (available: {', '.join(METRICS)}; kinematics is always "
-                             "included; default: all that are available)")
+                             "included; default: all but tracking, which runs one closed-loop simulation per scenario)")
     parser.add_argument("--out", required=True, metavar="FILE.csv", help="result file (CSV)")
     parser.add_argument("--workers", type=_positive_int("--workers", 256), default=1,
                         help="local worker processes (default 1: this process)")
@@ -76,6 +76,10 @@ def add_arguments(parser):
                         default=0.02, help="harmonic: modal damping ratio (default 0.02)")
     parser.add_argument("--frf-max-hz", type=finite_float("--frf-max-hz", 0, 1e6, lo_open=True), default=100.0,
                         help="harmonic: upper end of the frequency range, Hz (default 100)")
+    parser.add_argument("--tracking-maneuver", default="paper", metavar="NAME",
+                        help="tracking: shipped manoeuvre name (default paper)")
+    parser.add_argument("--tracking-duration-s", type=finite_float("--tracking-duration-s", 0, 3600, lo_open=True),
+                        default=None, help="tracking: simulated time, s (default: the manoeuvre's length)")
     parser.add_argument("--maps", default=None, metavar="FOLDER",
                         help="also write workspace heat maps (first frequency, max actuator force) to "
                              "FOLDER/workspace_maps.png; needs a sweep over exactly roll_deg and pitch_deg")
@@ -90,7 +94,7 @@ def run(args) -> CommandResult:
 
     try:
         spec = sw.make_spec(args.grid, args.random, args.samples, args.seed)
-        names = list(sw.METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
+        names = list(sw.CLI_DEFAULT_METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
         settings = {}
         if "dynamic_forces" in names:
             settings["dynamic_forces"] = {"swing_rate_deg_s": args.swing_rate_deg_s,
@@ -100,6 +104,8 @@ def run(args) -> CommandResult:
         if "harmonic" in names:
             settings["harmonic"] = {"method": args.modal_method, "amplitude_n": args.frf_amplitude_n,
                                     "damping_ratio": args.frf_damping_ratio, "f_max_hz": args.frf_max_hz}
+        if "tracking" in names:
+            settings["tracking"] = {"maneuver": args.tracking_maneuver, "duration_s": args.tracking_duration_s}
         metrics = sw.make_metrics(names, settings)
     except sw.SweepSpecError as e:
         raise UsageError(str(e)) from None
