@@ -62,3 +62,22 @@ def test_bad_input_names_argument(payload_scenario):
         calibrate(payload_scenario, [1.0], {"payload_mass_kg": (10, 1)}, frequency_model=spring_mass_model)
     with pytest.raises(CalibrationError, match="give at least one parameter"):
         calibrate(payload_scenario, [1.0], {}, frequency_model=spring_mass_model)
+
+
+def test_shipped_calibrated_scenario_is_the_fit():
+    """paper_calibrated.yaml is what calibrate_paper() computes (not typed in), and it matches the fitted row."""
+    from antenna_drake.analysis.modal import modal_analysis
+    from antenna_drake.calibration import calibrate_paper
+    from antenna_drake.paper_values import TABLE3_FREQUENCIES_HZ
+    from antenna_drake.scenario import load_scenario
+
+    shipped = load_scenario("paper_calibrated")
+    fresh = calibrate_paper()
+    assert fresh.success
+    np.testing.assert_allclose(shipped.payload.inertia_kg_m2, fresh.scenario.payload.inertia_kg_m2, rtol=1e-6)
+    assert shipped.payload.mass_kg == pytest.approx(fresh.scenario.payload.mass_kg, rel=1e-6)
+    assert shipped.payload.com_m[2] == pytest.approx(fresh.scenario.payload.com_m[2], rel=1e-4)
+    target = np.array(TABLE3_FREQUENCIES_HZ[("initial", "K1")])
+    for method in ("rigid_loop", "linearize"):
+        f = modal_analysis(shipped, shipped.home_pose, method=method).frequencies_hz[:5]
+        assert np.max(np.abs(f - target) / target) < 0.01, method
