@@ -129,13 +129,37 @@ def test_heave_frequency_closed_form(massless):
     assert r.participation[2, j] > 0.999
 
 
+def axisymmetric_inertias(s):
+    """The paper's masses with Ixx = Iyy for platform and links (the layout is already 3-fold symmetric)."""
+    def sym(inertia):
+        a = 0.5 * (inertia[0] + inertia[1])
+        return [a, a, inertia[2], 0.0, 0.0, 0.0]
+
+    return dataclasses.replace(
+        s, platform=dataclasses.replace(s.platform, inertia_kg_m2=sym(s.platform.inertia_kg_m2)),
+        lower_link=dataclasses.replace(s.lower_link, inertia_kg_m2=sym(s.lower_link.inertia_kg_m2)),
+        upper_link=dataclasses.replace(s.upper_link, inertia_kg_m2=sym(s.upper_link.inertia_kg_m2)),
+        model=ModelConfig(sdf_url=""))
+
+
 @pytest.mark.parametrize("name", ["paper_k1", "paper_10t"])
-def test_near_degenerate_pair_splits_at_roll_20(name, k1, heavy):
-    an = {"paper_k1": k1, "paper_10t": heavy}[name]
+def test_symmetric_first_pair_degenerate_then_splits_at_roll_20(name):
+    an = ModalAnalyser(axisymmetric_inertias(load_scenario(name)))
     f0 = an.analyse(method="rigid_loop").frequencies_hz
     f20 = an.analyse(pose_from_angles(an, 20.0), method="rigid_loop").frequencies_hz
-    assert f0[1] / f0[0] - 1 < 5e-3
+    assert f0[1] / f0[0] - 1 < 1e-6  # exactly degenerate by symmetry
     assert f20[1] / f20[0] - 1 > 0.05
+
+
+@pytest.mark.parametrize("name", ["paper_k1", "paper_10t"])
+def test_paper_inertias_first_pair_near_degenerate(name, k1, heavy):
+    """The paper's platform inertia (Ixx 17.0 vs Iyy 10.3 kg m^2) splits the pair slightly at home."""
+    an = {"paper_k1": k1, "paper_10t": heavy}[name]
+    f0 = an.analyse(method="linearize").frequencies_hz
+    f20 = an.analyse(pose_from_angles(an, 20.0), method="linearize").frequencies_hz
+    print(name, "first-pair split at home", f0[1] / f0[0] - 1, "at roll 20", f20[1] / f20[0] - 1)
+    assert f0[1] / f0[0] - 1 < 0.02
+    assert f20[1] / f20[0] - 1 > 3 * (f0[1] / f0[0] - 1)
 
 
 def test_mode_shapes_normalised_and_labelled(heavy):
