@@ -858,13 +858,21 @@ def _single_threaded_children():
                 os.environ[k] = v
 
 
+def _ignore_sigint():
+    """Worker processes leave Ctrl-C to the parent, which stops handing out chunks and keeps the finished ones."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _local_executor_results(tasks, workers):
     """Yield ChunkResults from a spawn-based process pool as they finish."""
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     with _single_threaded_children():
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                 initializer=_ignore_sigint)
     try:
         pending = {ex.submit(run_chunk, t) for t in tasks}
         while pending:
@@ -879,7 +887,7 @@ def _dask_results(tasks, scheduler):
     from distributed import Client, as_completed
 
     own = not hasattr(scheduler, "submit")
-    client = Client(scheduler, timeout="30s") if own else scheduler
+    client = Client(scheduler, timeout="15s") if own else scheduler
     try:
         futures = [client.submit(run_chunk, t, key=f"antenna-drake-sweep-{t.chunk_id}", pure=False)
                    for t in tasks]

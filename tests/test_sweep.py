@@ -378,3 +378,34 @@ def test_tracking_metric_runs_one_closed_loop_per_scenario(tmp_path, scenario_k1
         assert np.unique(d[col][light]).size == 1 and np.unique(d[col][heavy]).size == 1
     # holding 300 kg more needs more force: at least its weight shared by six legs
     assert d["closed_loop_max_force_n"][heavy][0] - d["closed_loop_max_force_n"][light][0] > 300 * 9.81 / 6
+
+
+def test_cli_sweep_interrupted_by_ctrl_c_resumes_from_its_finished_chunks(tmp_path, scenario_k1):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "si.csv"
+    grid = ["--grid", "roll_deg=-20:20:41", "--grid", "pitch_deg=-20:20:41"]
+    cmd = [sys.executable, "-m", "antenna_drake.cli", "sweep", *grid, "--out", str(out), "--workers", "2",
+           "--chunk-size", "10", "--metrics", "modal,harmonic"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    while len(list(sw.parts_dir(out).glob("chunk-*.csv"))) < 3 and time.monotonic() - t0 < 60:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 130 and stdout == ""
+    assert "interrupted; finished chunks are kept" in stderr and "Traceback" not in stderr
+    finished = len(list(sw.parts_dir(out).glob("chunk-*.csv")))
+    assert 3 <= finished < 169 and not out.exists()
+
+    r = subprocess.run(cmd + ["--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert (d["chunks_reused"], d["chunks_computed"]) == (finished, 169 - finished)
+    assert "resuming" in r.stderr
+    ref = sw.run_sweep(sw.make_spec(["roll_deg=-20:20:41", "pitch_deg=-20:20:41"]), scenario_k1,
+                       tmp_path / "ref.csv", metrics=["modal", "harmonic"], chunk_size=10, progress=False)
+    assert out.read_bytes() == ref.output_path.read_bytes()
