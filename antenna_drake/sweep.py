@@ -955,6 +955,25 @@ def run_sweep(
     fp = _fingerprint(scenario, names, metric_objs)
     header = result_columns(names, metric_objs)
 
+    client = None
+    if scheduler is not None and not hasattr(scheduler, "submit"):
+        from distributed import Client
+
+        client = Client(scheduler, timeout="15s")  # fails here, before anything is written
+        scheduler_label, scheduler = str(scheduler), client
+    else:
+        scheduler_label = None if scheduler is None else str(
+            getattr(getattr(scheduler, "scheduler", None), "address", scheduler))
+    try:
+        return _run_sweep(spec, scenario, out, metric_objs, workers, scheduler, scheduler_label, chunk_size,
+                          progress, keep_parts, on_chunk_done, names, table, ranges, fp, header, t0)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_sweep(spec, scenario, out, metric_objs, workers, scheduler, scheduler_label, chunk_size, progress,
+               keep_parts, on_chunk_done, names, table, ranges, fp, header, t0) -> SweepResult:
     pdir = parts_dir(out)
     manifest = {"fingerprint": fp, "columns": header, "num_samples": int(table.shape[0]),
                 "chunk_size": chunk_size, "num_chunks": len(ranges)}
@@ -1014,8 +1033,7 @@ def run_sweep(
     if not keep_parts:
         shutil.rmtree(pdir, ignore_errors=True)
     return SweepResult(out, int(table.shape[0]), len(ranges), len(tasks), len(ranges) - len(tasks), counts,
-                       time.perf_counter() - t0, workers if scheduler is None else 0,
-                       None if scheduler is None else str(getattr(scheduler, "scheduler", scheduler)))
+                       time.perf_counter() - t0, workers if scheduler is None else 0, scheduler_label)
 
 
 # ----------------------------------------------------------------------

@@ -252,7 +252,7 @@ def test_process_pool_and_dask_local_cluster_give_results_identical_to_the_local
         with Client(cluster) as client:
             builds = client.run(lambda: __import__("antenna_drake.sweep").sweep.GROUP_BUILDS["count"])
     assert res.output_path.read_bytes() == local.output_path.read_bytes()
-    assert res.chunks_computed == res.num_chunks == 12
+    assert res.chunks_computed == res.num_chunks == 12 and res.scheduler == cluster.scheduler_address
     # each worker built each of the 2 scenarios at most once, not once per chunk
     assert len(builds) == 2 and 2 <= sum(builds.values()) <= 4
 
