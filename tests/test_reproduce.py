@@ -45,3 +45,34 @@ def test_failed_run_leaves_previous_results_intact(tmp_path, monkeypatch):
         reproduce.run(reproduce.ReproduceOptions(out=out, force=True, short=True, only=("kinematics", "boom")))
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
+
+
+def test_full_reproduce_short_writes_every_artifact(tmp_path):
+    """Every study runs; the tables and figures of Tables 2-4, the tracking error, Figs. 5 and 7-12 exist."""
+    out = tmp_path / "all"
+    summary = reproduce.run(reproduce.ReproduceOptions(out=out, short=True))
+    files = {p.name for p in out.iterdir()}
+    expected = {
+        "report.md", "summary.json",
+        "fig05_motion_forms.png", "fig07_08_actuator_forces.png", "fig09_harmonic_initial.png",
+        "fig10_harmonic_roll20.png", "fig12_tracking_error.png", "mode_shapes_initial.png", "mode_shapes_roll20.png",
+    }
+    for t in ("table2_actuator_forces", "table3_natural_frequencies", "table4_harmonic_response", "tracking_error",
+              "calibration_fit"):
+        expected |= {f"{t}.csv", f"{t}.md"}
+    assert expected <= files
+    report = (out / "report.md").read_text()
+    for f in files - {"report.md", "summary.json"}:
+        if f.endswith(".png") or f.endswith(".md"):
+            assert f in report, f
+    # The calibrated row matches within 1 %; the reported differences are computed from the two values.
+    import csv
+
+    rows = list(csv.reader((out / "table3_natural_frequencies.csv").open()))
+    ours = [float(x) for x in rows[1][3:8]]
+    paper = [float(x) for x in rows[2][3:8]]
+    diff = [float(x) for x in rows[3][3:8]]
+    for o, p, d in zip(ours, paper, diff):
+        assert abs(o - p) / p < 0.01
+        assert d == pytest.approx(100 * (o - p) / p, rel=1e-9)
+    assert summary["studies"]["control"]["max_tracking_error_deg"]
