@@ -67,6 +67,7 @@ axial force each leg must deliver.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -79,6 +80,9 @@ __all__ = ["ClosedFormModel", "LegReactions"]
 # Samples per block of the vectorised evaluation: small enough for the working
 # arrays (3, block, 6) to stay in cache (measured 1.5-4x faster than one block).
 _BLOCK = 1024
+
+# Vdot = 0 and the six unit accelerations (task_space_terms_single).
+_UNIT_ACCELERATIONS = [[0.0] * 6] + [[1.0 if i == j else 0.0 for i in range(6)] for j in range(6)]
 
 
 def _cross(a, b):
@@ -321,6 +325,240 @@ class ClosedFormModel:
         h = Q[:, 0]
         M = (Q[:, 1:] - h[:, None, :]).transpose(0, 2, 1)  # M[:, :, j] = Q(e_j) - h
         return (M[0], h[0]) if single else (M, h)
+
+    # ------------------------------------------------------------------
+    # Single-pose path (the 1 kHz controller): plain float arithmetic
+    # ------------------------------------------------------------------
+    def _single_constants(self):
+        """Per-call constants of the single-pose path, read from the (public) model attributes.
+
+        Read on every call (about 1 us) so that a model whose attributes were
+        changed after construction gives the same answer on both paths.
+        """
+        legs = tuple(zip(self._p_WA[:, 0, :].T.tolist(), self._p_PB.tolist(), self._u1[:, 0, :].T.tolist()))
+        return (legs, self.I_links_L.tolist(), self.I_C_P.tolist(), self.p_PoPcm_P.tolist(),
+                self.gravity_W.tolist())
+
+    def _q_single(self, X, V, Vdot_list):
+        """Q and J rows for one pose and one or more accelerations (plain floats).
+
+        Parameters
+        ----------
+        X, V : sequences of 6 Python floats.
+        Vdot_list : list of sequences of 6 floats (the accelerations).
+
+        Returns
+        -------
+        Q_list : list of [6 floats] per acceleration (``J^T tau + wrench = Q``).
+        J_rows : list of 6 rows ``[s_i, r_B,i x s_i]`` (the Jacobian J, rows legs).
+
+        The same equations as :meth:`_q` (see the module docstring), split into a
+        part that depends on the state only and a part affine in the acceleration
+        ``a_B`` of each joint point B_i, which is evaluated once per acceleration.
+        """
+        sqrt = math.sqrt
+        legs, I, I_C, r_cm, g = self._single_constants()
+        m1, c1, m2, c2, m = self.m1, self.c1, self.m2, self.c2, self.mass
+        I00, I01, I02 = I[0]
+        I10, I11, I12 = I[1]
+        I20, I21, I22 = I[2]
+        gx, gy, gz = g
+        px, py, pz, ro, pi, ya = X
+        vx, vy, vz, wx, wy, wz = V
+        ca, sa, cb, sb, cg, sg = math.cos(ro), math.sin(ro), math.cos(pi), math.sin(pi), math.cos(ya), math.sin(ya)
+        R00, R01, R02 = cb * cg, sa * sb * cg - ca * sg, ca * sb * cg + sa * sg
+        R10, R11, R12 = cb * sg, sa * sb * sg + ca * cg, ca * sb * sg - sa * cg
+        R20, R21, R22 = -sb, sa * cb, ca * cb
+        nacc = len(Vdot_list)
+        # Per acceleration: running sums of b_i and r_B,i x b_i.
+        sum_b = [[0.0] * 6 for _ in range(nacc)]
+        J_rows = []
+        for (Ax, Ay, Az), (Bx, By, Bz), (ux, uy, uz) in legs:
+            # --- state-only part ---
+            rx = R00 * Bx + R01 * By + R02 * Bz
+            ry = R10 * Bx + R11 * By + R12 * Bz
+            rz = R20 * Bx + R21 * By + R22 * Bz
+            Lx, Ly, Lz = px + rx - Ax, py + ry - Ay, pz + rz - Az
+            l = sqrt(Lx * Lx + Ly * Ly + Lz * Lz)
+            il = 1.0 / l
+            sx, sy, sz = Lx * il, Ly * il, Lz * il
+            J_rows.append([sx, sy, sz, ry * sz - rz * sy, rz * sx - rx * sz, rx * sy - ry * sx])
+            wrx, wry, wrz = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx  # w x r_B
+            vBx, vBy, vBz = vx + wrx, vy + wry, vz + wrz
+            ld = sx * vBx + sy * vBy + sz * vBz
+            sdx, sdy, sdz = (vBx - ld * sx) * il, (vBy - ld * sy) * il, (vBz - ld * sz) * il
+            su1 = sx * ux + sy * uy + sz * uz
+            cq1 = sqrt(1.0 - su1 * su1)
+            icq = 1.0 / cq1
+            nx, ny, nz = (sx - su1 * ux) * icq, (sy - su1 * uy) * icq, (sz - su1 * uz) * icq
+            u2x, u2y, u2z = (sy * uz - sz * uy) * icq, (sz * ux - sx * uz) * icq, (sx * uy - sy * ux) * icq
+            wpx, wpy, wpz = sy * sdz - sz * sdy, sz * sdx - sx * sdz, sx * sdy - sy * sdx  # s x sdot
+            lam = (nx * wpx + ny * wpy + nz * wpz) * icq
+            wLx, wLy, wLz = wpx - lam * sx, wpy - lam * sy, wpz - lam * sz
+            q0q1 = (wLx * ux + wLy * uy + wLz * uz) * (wLx * u2x + wLy * u2y + wLz * u2z)
+            xLx, xLy, xLz = u2y * sz - u2z * sy, u2z * sx - u2x * sz, u2x * sy - u2y * sx  # u2 x s
+            # Gyroscopic moment of the links, link frame [u2 x s, u2, s].
+            w0 = wLx * xLx + wLy * xLy + wLz * xLz
+            w1 = wLx * u2x + wLy * u2y + wLz * u2z
+            w2 = wLx * sx + wLy * sy + wLz * sz
+            Iw0 = I00 * w0 + I01 * w1 + I02 * w2
+            Iw1 = I10 * w0 + I11 * w1 + I12 * w2
+            Iw2 = I20 * w0 + I21 * w1 + I22 * w2
+            gy0, gy1, gy2 = w1 * Iw2 - w2 * Iw1, w2 * Iw0 - w0 * Iw2, w0 * Iw1 - w1 * Iw0
+            cwx, cwy, cwz = wLy * sdz - wLz * sdy, wLz * sdx - wLx * sdz, wLx * sdy - wLy * sdx  # wL x sdot
+            # w x (w x r_B): the centripetal part of a_B.
+            aBcx, aBcy, aBcz = wy * wrz - wz * wry, wz * wrx - wx * wrz, wx * wry - wy * wrx
+            sdsd = sdx * sdx + sdy * sdy + sdz * sdz
+            k2 = 2.0 * ld
+            mlc = m2 * (l - c2)
+            kG = m1 * c1 + mlc
+            Gx, Gy, Gz = kG * (sy * gz - sz * gy), kG * (sz * gx - sx * gz), kG * (sx * gy - sy * gx)  # G_A
+            for k in range(nacc):
+                ax, ay, az, alx, aly, alz = Vdot_list[k]
+                # --- part affine in a_B ---
+                aBx = ax + (aly * rz - alz * ry) + aBcx
+                aBy = ay + (alz * rx - alx * rz) + aBcy
+                aBz = az + (alx * ry - aly * rx) + aBcz
+                ppx, ppy, ppz = (aBx - k2 * sdx) * il, (aBy - k2 * sdy) * il, (aBz - k2 * sdz) * il
+                tx, ty, tz = ppx - cwx, ppy - cwy, ppz - cwz
+                apx, apy, apz = sy * tz - sz * ty, sz * tx - sx * tz, sx * ty - sy * tx  # alpha_perp
+                mu = (q0q1 - (nx * apx + ny * apy + nz * apz)) * icq
+                alx_, aly_, alz_ = apx + mu * sx, apy + mu * sy, apz + mu * sz  # alpha_L
+                ldd = sx * aBx + sy * aBy + sz * aBz + l * sdsd
+                f = ldd * il
+                sddx, sddy, sddz = ppx - f * sx, ppy - f * sy, ppz - f * sz
+                a1x, a1y, a1z = c1 * sddx, c1 * sddy, c1 * sddz
+                a2x, a2y, a2z = aBx - c2 * sddx, aBy - c2 * sddy, aBz - c2 * sddz
+                e0 = alx_ * xLx + aly_ * xLy + alz_ * xLz
+                e1 = alx_ * u2x + aly_ * u2y + alz_ * u2z
+                e2 = alx_ * sx + aly_ * sy + alz_ * sz
+                h0 = I00 * e0 + I01 * e1 + I02 * e2 + gy0
+                h1 = I10 * e0 + I11 * e1 + I12 * e2 + gy1
+                h2 = I20 * e0 + I21 * e1 + I22 * e2 + gy2
+                k1 = m1 * c1
+                # D - G_A
+                Dx = (xLx * h0 + u2x * h1 + sx * h2 + k1 * (sy * a1z - sz * a1y) + mlc * (sy * a2z - sz * a2y)) - Gx
+                Dy = (xLy * h0 + u2y * h1 + sy * h2 + k1 * (sz * a1x - sx * a1z) + mlc * (sz * a2x - sx * a2z)) - Gy
+                Dz = (xLz * h0 + u2z * h1 + sz * h2 + k1 * (sx * a1y - sy * a1x) + mlc * (sx * a2y - sy * a2x)) - Gz
+                t = (sx * Dx + sy * Dy + sz * Dz) * icq
+                mx, my, mz = (t * nx - Dx) * il, (t * ny - Dy) * il, (t * nz - Dz) * il  # s x f_B
+                fa = m2 * ((gx - a2x) * sx + (gy - a2y) * sy + (gz - a2z) * sz)
+                bx = fa * sx + (my * sz - mz * sy)
+                by = fa * sy + (mz * sx - mx * sz)
+                bz = fa * sz + (mx * sy - my * sx)
+                acc = sum_b[k]
+                acc[0] += bx
+                acc[1] += by
+                acc[2] += bz
+                acc[3] += ry * bz - rz * by
+                acc[4] += rz * bx - rx * bz
+                acc[5] += rx * by - ry * bx
+        # Platform (+ payload) about C: r = R r_cm, I_W x = R I_C R^T x.
+        cx, cy, cz = r_cm
+        rcx = R00 * cx + R01 * cy + R02 * cz
+        rcy = R10 * cx + R11 * cy + R12 * cz
+        rcz = R20 * cx + R21 * cy + R22 * cz
+        (C00, C01, C02), (C10, C11, C12), (C20, C21, C22) = I_C
+
+        def I_W(x0, x1, x2):
+            y0 = R00 * x0 + R10 * x1 + R20 * x2  # R^T x
+            y1 = R01 * x0 + R11 * x1 + R21 * x2
+            y2 = R02 * x0 + R12 * x1 + R22 * x2
+            z0 = C00 * y0 + C01 * y1 + C02 * y2
+            z1 = C10 * y0 + C11 * y1 + C12 * y2
+            z2 = C20 * y0 + C21 * y1 + C22 * y2
+            return (R00 * z0 + R01 * z1 + R02 * z2, R10 * z0 + R11 * z1 + R12 * z2, R20 * z0 + R21 * z1 + R22 * z2)
+
+        Iw0, Iw1, Iw2 = I_W(wx, wy, wz)
+        gyx, gyy, gyz = wy * Iw2 - wz * Iw1, wz * Iw0 - wx * Iw2, wx * Iw1 - wy * Iw0  # w x I_W w
+        wrx, wry, wrz = wy * rcz - wz * rcy, wz * rcx - wx * rcz, wx * rcy - wy * rcx  # w x r
+        ccx, ccy, ccz = wy * wrz - wz * wry, wz * wrx - wx * wrz, wx * wry - wy * wrx  # w x (w x r)
+        # Weight wrench: [m g, r x m g].
+        WGx, WGy, WGz = m * gx, m * gy, m * gz
+        WNx, WNy, WNz = rcy * WGz - rcz * WGy, rcz * WGx - rcx * WGz, rcx * WGy - rcy * WGx
+        Q_list = []
+        for k in range(nacc):
+            ax, ay, az, alx, aly, alz = Vdot_list[k]
+            sb_ = sum_b[k]
+            Fx = m * (ax + (aly * rcz - alz * rcy) + ccx)
+            Fy = m * (ay + (alz * rcx - alx * rcz) + ccy)
+            Fz = m * (az + (alx * rcy - aly * rcx) + ccz)
+            Ia0, Ia1, Ia2 = I_W(alx, aly, alz)
+            Nx = Ia0 + gyx + m * (rcy * az - rcz * ay)
+            Ny = Ia1 + gyy + m * (rcz * ax - rcx * az)
+            Nz = Ia2 + gyz + m * (rcx * ay - rcy * ax)
+            Q_list.append([Fx - WGx - sb_[0], Fy - WGy - sb_[1], Fz - WGz - sb_[2],
+                           Nx - WNx - sb_[3], Ny - WNy - sb_[4], Nz - WNz - sb_[5]])
+        return Q_list, J_rows
+
+    @staticmethod
+    def _floats6(a, name):
+        """The 6 entries of ``a`` as Python floats (fast arithmetic), or ValueError naming ``name``."""
+        try:
+            vals = a.tolist() if isinstance(a, np.ndarray) else [float(x) for x in a]
+            ok = len(vals) == 6 and not isinstance(vals[0], list)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"{name} must have shape (6,) for the single-pose path; got {np.shape(a)}")
+        return vals
+
+    def _raise_non_finite(self, **arrays):
+        for name, a in arrays.items():
+            if a is not None and not np.all(np.isfinite(np.asarray(a, float))):
+                raise ValueError(f"{name} contains NaN or infinite values")
+        raise ValueError("the single-pose inverse dynamics is not finite at this pose (singular Jacobian "
+                         "or a leg along its universal joint's first axis)")
+
+    def actuator_forces_single(self, X, V, Vdot, wrench_W=None) -> np.ndarray:
+        """Leg forces tau (6,) N for ONE pose: the low-overhead path of :meth:`actuator_forces`.
+
+        Same equations and conventions as :meth:`actuator_forces` (which stays
+        the vectorised reference; the two agree to rounding), written in plain
+        float arithmetic for the 1 kHz controller (tens of microseconds instead
+        of about 0.4 ms for numpy on (1, 6) arrays).
+
+        Parameters
+        ----------
+        X : (6,) pose [m, rad].
+        V : (6,) twist [v_WC_W, w_WP_W] (m/s, rad/s).
+        Vdot : (6,) [a_WC_W, alpha_WP_W] (m/s^2, rad/s^2).
+        wrench_W : (6,) external wrench [F_d, n_d about C] (N, N m), world; default zero.
+
+        Returns
+        -------
+        tau : (6,) N, positive extends the leg.
+
+        Raises
+        ------
+        ValueError : an input is not 6 numbers, or the result is not finite
+            (non-finite input, or a singular pose).
+        """
+        Xl, Vl, Al = self._floats6(X, "X"), self._floats6(V, "V"), self._floats6(Vdot, "Vdot")
+        (Q,), J_rows = self._q_single(Xl, Vl, [Al])
+        if wrench_W is not None:
+            Wl = self._floats6(wrench_W, "wrench_W")
+            Q = [Q[i] - Wl[i] for i in range(6)]
+        tau = np.linalg.solve(np.array(J_rows).T, np.array(Q))
+        if not math.isfinite(float(tau.sum())):
+            self._raise_non_finite(X=X, V=V, Vdot=Vdot, wrench_W=wrench_W)
+        return tau
+
+    def task_space_terms_single(self, X, V) -> tuple[np.ndarray, np.ndarray]:
+        """(M (6, 6), h (6,)) for ONE pose: the low-overhead path of :meth:`task_space_terms`.
+
+        ``M Vdot + h = J^T tau + wrench_W``. The state-only part of the
+        computation is done once and the part affine in the accelerations is
+        evaluated for Vdot = 0 and the six unit accelerations (exact up to rounding).
+        """
+        Xl, Vl = self._floats6(X, "X"), self._floats6(V, "V")
+        Q, _ = self._q_single(Xl, Vl, _UNIT_ACCELERATIONS)
+        Q = np.array(Q)  # (7, 6)
+        h = Q[0]
+        M = (Q[1:] - h).T
+        if not math.isfinite(float(M.sum() + h.sum())):
+            self._raise_non_finite(X=X, V=V)
+        return M, h
 
     def jacobian_transpose(self, X) -> np.ndarray:
         """J(X)^T, (N, 6, 6) or (6, 6): maps leg forces to the wrench on the platform about C."""

@@ -197,3 +197,46 @@ def test_bad_input_is_rejected():
         cf.actuator_forces(np.tile(X, (2, 1)), np.zeros(6), np.zeros((3, 6)))
     with pytest.raises(ValueError, match="V contains NaN"):
         cf.task_space_terms(X, np.full(6, np.nan))
+
+
+@pytest.mark.parametrize("case", ["no_payload", "offset_payload"])
+def test_single_pose_path_equals_batched_path(case, rng):
+    """actuator_forces_single / task_space_terms_single (plain-float code written separately for
+    the 1 kHz controller) agree with the vectorised reference to 1e-12 relative, on 50 seeded
+    states with a disturbance wrench (offset-COM payload with products of inertia included)."""
+    cf = ClosedFormModel(CASES[case]())
+    X, V, A, W = _random_states(cf.geometry, 50, rng, True)
+    V = 3.0 * V  # large rates: the velocity-product terms are not small
+    ref = cf.actuator_forces(X, V, A, W)
+    single = np.array([cf.actuator_forces_single(X[k], V[k], A[k], W[k]) for k in range(50)])
+    scale = np.max(np.abs(ref), axis=1, keepdims=True)
+    np.testing.assert_array_less(np.abs(single - ref) / scale, 1e-12)
+    no_wrench = np.array([cf.actuator_forces_single(list(X[k]), V[k], A[k]) for k in range(5)])
+    np.testing.assert_allclose(no_wrench, cf.actuator_forces(X[:5], V[:5], A[:5]), rtol=1e-12,
+                               atol=1e-12 * np.abs(no_wrench).max())
+    M, h = cf.task_space_terms(X[:10], V[:10])
+    for k in range(10):
+        M1, h1 = cf.task_space_terms_single(X[k], V[k])
+        assert M1.shape == (6, 6) and h1.shape == (6,)
+        np.testing.assert_allclose(M1, M[k], rtol=0, atol=1e-12 * np.abs(M[k]).max())
+        np.testing.assert_allclose(h1, h[k], rtol=0, atol=1e-12 * np.abs(h[k]).max())
+
+
+def test_single_pose_path_follows_changed_attributes_and_rejects_bad_input(rng):
+    """The single-pose path reads the model's attributes on every call (a model edited after
+    construction, as in the axial-spin test, stays consistent), and names bad inputs."""
+    cf = ClosedFormModel(load_scenario("paper_k1"))
+    X, V, A, _ = _random_states(cf.geometry, 3, rng, False)
+    cf.I_links_L = cf.I_links_L.copy()
+    cf.I_links_L[2, 2] = 0.0
+    cf.gravity_W = np.array([0.0, 0.0, -1.62])
+    np.testing.assert_allclose(cf.actuator_forces_single(X[0], 3 * V[0], A[0]),
+                               cf.actuator_forces(X[0], 3 * V[0], A[0]), rtol=1e-12)
+    with pytest.raises(ValueError, match="X must have shape"):
+        cf.actuator_forces_single(np.zeros(5), V[0], A[0])
+    with pytest.raises(ValueError, match="X must have shape"):
+        cf.actuator_forces_single(X[:1], V[0], A[0])
+    with pytest.raises(ValueError, match="Vdot contains NaN"):
+        cf.actuator_forces_single(X[0], V[0], np.full(6, np.nan))
+    with pytest.raises(ValueError, match="wrench_W must have shape"):
+        cf.actuator_forces_single(X[0], V[0], A[0], np.zeros(3))

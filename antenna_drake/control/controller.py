@@ -165,6 +165,10 @@ class WorkspaceController(LeafSystem):
         self._kp, self._kd = config.kp, config.kd
         g = model.geometry
         self._geometry = g
+        # The model's single-pose inverse dynamics (ClosedFormModel.actuator_forces_single,
+        # ~50 us) when it has one, else its general actuator_forces, else None (M, h path).
+        self._inverse_dynamics = getattr(model, "actuator_forces_single", None) or \
+            getattr(model, "actuator_forces", None)
         if config.law == "pd_legs":
             X0 = g.home_pose
             M0, _ = model.task_space_terms(X0, np.zeros(6))
@@ -203,9 +207,9 @@ class WorkspaceController(LeafSystem):
             return self._K_pl @ (ik_d.lengths[0] - ik.lengths[0]) + self._K_dl @ (ld_d - ld)
         e = pose_error(X_d, X)
         a = Vdot_d + self._kd * (V_d - V) + self._kp * e
-        if hasattr(self._model, "actuator_forces"):
+        if self._inverse_dynamics is not None:
             # J^-T (M a + h - w_ff) in one call of the model's inverse dynamics.
-            return self._model.actuator_forces(X, V, a, wrench_ff)
+            return self._inverse_dynamics(X, V, a, wrench_ff)
         M, h = self._model.task_space_terms(X, V)
         W = M @ a + h
         if wrench_ff is not None:
