@@ -11,9 +11,7 @@ output folder untouched, and a non-empty folder is refused without ``force``.
 from __future__ import annotations
 
 import dataclasses
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -343,7 +341,7 @@ def _progress(msg: str) -> None:
 
 def run(opt: ReproduceOptions) -> dict:
     """Run the studies and write everything into ``opt.out``; returns the summary."""
-    from antenna_drake.io import atomic_write_json, atomic_write_text, prepare_output_dir
+    from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
     from antenna_drake.metadata import run_metadata
 
     out = Path(opt.out)
@@ -351,14 +349,12 @@ def run(opt: ReproduceOptions) -> dict:
     unknown = [n for n in names if n not in STUDIES]
     if unknown:
         raise ValueError(f"--only: unknown studies {unknown}; choose from {list(STUDIES)}")
-    # Refuse before any work is done.
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not opt.force:
-        prepare_output_dir(out, force=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     t_start = time.perf_counter()
     summary = {"studies": {}, "files": []}
-    try:
+    # Refuses a non-empty folder before any work; writes into a hidden sibling folder that replaces
+    # ``out`` only when everything is written (removed again if a study fails or the run is interrupted).
+    with staged_output_dir(out, opt.force) as stage:
+        tmp = stage.path
         sections = []
         for k, name in enumerate(names):
             t0 = time.perf_counter()
@@ -377,18 +373,6 @@ def run(opt: ReproduceOptions) -> dict:
         summary["metadata"] = run_metadata(extra={"studies": names, "short": opt.short})
         atomic_write_json(tmp / "summary.json", summary)
         summary["files"].append("summary.json")
-        # Put the finished folder in place; an old one is removed only now.
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            old.rmdir()
-            out.rename(old)
-            tmp.rename(out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     summary["output_dir"] = str(out)
     _progress(f"wrote {len(summary['files'])} files to {out} in {summary['wall_time_s']:.1f} s")
     return summary
