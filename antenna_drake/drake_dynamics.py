@@ -189,6 +189,20 @@ def preloaded_positions(ap: AntennaPlant, X, closure_force_W: np.ndarray) -> np.
     return q
 
 
+def require_increasing_times(t_s, name: str = "t_s") -> np.ndarray:
+    """``t_s`` as a float array of >= 2 finite, strictly increasing sample times (s), else ValueError."""
+    t = np.asarray(t_s, dtype=float).ravel()
+    if t.size < 2:
+        raise ValueError(f"{name} must hold at least 2 sample times; got {t.size}")
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"{name} contains NaN or infinite times")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise ValueError(f"{name} must be strictly increasing (sample {i}: {t[i]:g} s after {t[i - 1]:g} s)")
+    return t
+
+
 def simulate_open_loop(scenario: Scenario, t_s: np.ndarray, tau_n: np.ndarray, X_ref: np.ndarray,
                        V0: np.ndarray, Vdot0: np.ndarray, *, accuracy: float = 1e-8,
                        integrator: str = "radau3", max_step_s: float = 1e-3) -> OpenLoopResult:
@@ -209,7 +223,10 @@ def simulate_open_loop(scenario: Scenario, t_s: np.ndarray, tau_n: np.ndarray, X
 
     from antenna_drake import kinematics as kin
 
-    t_s = np.asarray(t_s, float)
+    t_s = require_increasing_times(t_s, "t_s")
+    tau_n = np.asarray(tau_n, float)
+    if tau_n.shape != (t_s.size, 6):
+        raise ValueError(f"tau_n must have shape ({t_s.size}, 6) like t_s; got {tau_n.shape}")
     sc = rigid_loop_scenario(scenario)
     builder = DiagramBuilder()
     ap = build_plant(sc, builder, leg_springs=False)

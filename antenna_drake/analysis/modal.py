@@ -33,8 +33,7 @@ y, z axes (the twist coordinates of V). Each is normalised so that
 ``[dp, r dtheta]`` (r = mean platform joint radius) has unit 2-norm and its
 largest component is positive; the label names the dominant component(s).
 
-Gravity: the analysis applies ``scenario.gravity_m_s2`` to the plant it
-uses (the plant builder leaves Drake's default -9.81 z).
+Gravity: the plant (build_plant) applies ``scenario.gravity_m_s2``.
 """
 
 from __future__ import annotations
@@ -45,8 +44,15 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.scenario import ScenarioError
 
 METHODS = ("linearize", "rigid_loop")
+# Lowest closure mode / highest mechanism mode required by the linearization path.
+MIN_SEPARATION_RATIO = 20.0
+
+
+class BushingTooSoftError(ScenarioError):
+    """The loop-closure bushings are too soft to separate closure modes from mechanism modes."""
 MOTION_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
 MOBILITY = 6
 
@@ -219,7 +225,6 @@ class ModalAnalyser:
         if k != float(sc.legs.stiffness_n_per_m):
             sc = dataclasses.replace(sc, legs=dataclasses.replace(sc.legs, stiffness_n_per_m=k))
         ap = build_plant(sc)
-        ap.plant.mutable_gravity_field().set_gravity_vector(np.asarray(self.scenario.gravity_m_s2, float))
         ctx = ap.plant.CreateDefaultContext()
         m = {"ap": ap, "ctx": ctx, "index": eqm.PlantIndex(ap)}
         self._models[k] = m
@@ -240,7 +245,7 @@ class ModalAnalyser:
 
     # -- public ------------------------------------------------------------
     def analyse(self, X=None, *, leg_stiffness=None, method: str = "linearize",
-                check_workspace: bool = True) -> ModalResult:
+                check_workspace: bool = True, min_separation_ratio: float = MIN_SEPARATION_RATIO) -> ModalResult:
         """Modal analysis at pose X (default: the initial position).
 
         Parameters
@@ -252,13 +257,26 @@ class ModalAnalyser:
         check_workspace : raise WorkspaceError for a pose outside the
             workspace (costs about 0.25 ms; sweeps check all poses at once
             and pass False).
+        min_separation_ratio : "linearize" raises :class:`BushingTooSoftError`
+            when the lowest closure (bushing) mode is less than this many times
+            the highest mechanism mode (the two families would mix and the
+            mechanism modes would carry bushing compliance); 0 disables.
         """
         if method not in METHODS:
             raise ValueError(f"method = {method!r}: allowed values are {', '.join(METHODS)}")
         k = self._leg_stiffness(leg_stiffness)
         X = self.home_pose if X is None else X
         if method == "linearize":
-            return self._linearize(X, k, check_workspace)
+            result = self._linearize(X, k, check_workspace)
+            if result.separation_ratio < min_separation_ratio:
+                kb = self.scenario.bushing.force_stiffness_n_per_m
+                need = kb * (min_separation_ratio / result.separation_ratio) ** 2
+                raise BushingTooSoftError(
+                    f"bushing.force_stiffness_n_per_m = {kb:g} N/m is too soft: the lowest closure mode "
+                    f"({result.lowest_closure_mode_hz:.4g} Hz) is only {result.separation_ratio:.3g} times the "
+                    f"highest mechanism mode ({result.frequencies_hz[-1]:.4g} Hz); at least {min_separation_ratio:g} "
+                    f"is required (allowed range: bushing stiffness >= about {need:.2g} N/m for this model)")
+            return result
         return self._rigid_loop(X, k, check_workspace)
 
     # -- linearization -------------------------------------------------------
