@@ -132,3 +132,25 @@ def test_explicit_joint_coordinates_equal_circle_layout(scenario_k1):
     g1, g2 = scenario_k1.geometry(), explicit.geometry()
     np.testing.assert_array_equal(g1.p_WA, g2.p_WA)
     np.testing.assert_array_equal(g1.p_PB, g2.p_PB)
+
+
+@pytest.mark.parametrize("name", sc.shipped_scenarios())
+def test_every_shipped_scenario_runs(name):
+    """Each shipped scenario goes through the studies: statics, modes, and a short closed-loop run."""
+    from antenna_drake.analysis.modal import modal_analysis
+    from antenna_drake.closed_form import ClosedFormModel
+    from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
+
+    s = load_scenario(name)
+    from antenna_drake import kinematics as kin
+
+    tau = ClosedFormModel(s).actuator_forces(s.home_pose, np.zeros(6), np.zeros(6))
+    s_z = kin.inverse_kinematics(s.geometry(), s.home_pose).unit[0, :, 2]
+    # The legs' vertical thrust carries the platform and payload and part of the legs' own weight.
+    m_top = s.platform.mass_kg + s.payload.mass_kg
+    m_legs = 6 * (s.lower_link.mass_kg + s.upper_link.mass_kg)
+    assert 9.81 * m_top < tau @ s_z < 9.81 * (m_top + m_legs)
+    modes = modal_analysis(s, s.home_pose, method="rigid_loop")
+    assert np.all(np.diff(modes.frequencies_hz) >= 0) and modes.frequencies_hz[0] > 0
+    r = simulate_closed_loop(s, "hold", SimulationConfig(duration_s=0.05))
+    assert r.summary["max_position_error_m"] < 1e-5 and not r.summary["saturated"]
