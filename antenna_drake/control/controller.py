@@ -90,6 +90,31 @@ def _rotation_vector_one(R: np.ndarray) -> np.ndarray:
     return v * (angle / s if s > 1e-12 else 1.0 + s * s / 6.0)
 
 
+def _rotation_matrix_one(roll, pitch, yaw):
+    """Rz(yaw) Ry(pitch) Rx(roll) as 9 Python floats (row-major); see kinematics.rpy_to_rotation."""
+    ca, sa, cb, sb, cg, sg = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), \
+        math.cos(yaw), math.sin(yaw)
+    return (cb * cg, sa * sb * cg - ca * sg, ca * sb * cg + sa * sg,
+            cb * sg, sa * sb * sg + ca * cg, ca * sb * sg - sa * cg,
+            -sb, sa * cb, ca * cb)
+
+
+def _pose_error_one(X_d, X) -> np.ndarray:
+    """:func:`pose_error` for one sample in float arithmetic (the controller's 1 kHz path), (6,)."""
+    xd, yd, zd, rd, pd, wd = X_d.tolist()
+    x, y, z, r, p, w = X.tolist()
+    a = _rotation_matrix_one(rd, pd, wd)
+    b = _rotation_matrix_one(r, p, w)
+    # E = R_d R^T: E[i][j] = sum_k R_d[i][k] R[j][k]
+    E = [[a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2] for j in range(3)]
+         for i in range(3)]
+    v0, v1, v2 = 0.5 * (E[2][1] - E[1][2]), 0.5 * (E[0][2] - E[2][0]), 0.5 * (E[1][0] - E[0][1])
+    s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    angle = math.atan2(s, max(-1.0, min(1.0, 0.5 * (E[0][0] + E[1][1] + E[2][2] - 1.0))))
+    k = angle / s if s > 1e-12 else 1.0 + s * s / 6.0
+    return np.array([xd - x, yd - y, zd - z, v0 * k, v1 * k, v2 * k])
+
+
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Rotation vector (axis * angle, rad) of rotation matrices (..., 3, 3); angle in [0, pi)."""
     R = np.asarray(R, float)
@@ -205,7 +230,7 @@ class WorkspaceController(LeafSystem):
             ld_d = kin.jacobian(g, X_d, ik_d) @ V_d
             ld = kin.jacobian(g, X, ik) @ V
             return self._K_pl @ (ik_d.lengths[0] - ik.lengths[0]) + self._K_dl @ (ld_d - ld)
-        e = pose_error(X_d, X)
+        e = _pose_error_one(X_d, X) if X.shape == X_d.shape == (6,) else pose_error(X_d, X)
         a = Vdot_d + self._kd * (V_d - V) + self._kp * e
         if self._inverse_dynamics is not None:
             # J^-T (M a + h - w_ff) in one call of the model's inverse dynamics.

@@ -163,14 +163,35 @@ class WindLoad(LeafSystem):
         config.validate()
         self.set_name("wind")
         self._config = config
-        self._components = gust_components(config)
+        self._components = c = gust_components(config)
+        # Constants of the per-update evaluation (the same formulas as wind_wrench, one sample).
+        self._omega = 2 * np.pi * c.frequency_hz
+        self._drag = 0.5 * config.air_density_kg_m3 * (np.pi * config.reflector_diameter_m**2 / 4.0) \
+            * config.force_coefficient
+        psi = np.radians(config.direction_deg)
+        self._d_W = (float(np.cos(psi)), float(np.sin(psi)), 0.0)
+        self._p_CCp_P = [float(v) for v in config.center_of_pressure_m]
         self._pose = self.DeclareVectorInputPort("platform_pose", 6)
         idx = self.DeclareDiscreteState(6)
         self.DeclareStateOutputPort("wind_wrench", idx)
         self.DeclarePeriodicDiscreteUpdateEvent(update_period_s, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
+    def wrench_one(self, X, t: float) -> np.ndarray:
+        """:func:`wind_wrench` for one pose X (6,) and time t (s), with less per-call overhead, (6,)."""
+        c = self._components
+        u = self._config.mean_speed_m_s + float(np.cos(self._omega * t + c.phase_rad) @ c.amplitude_m_s)
+        f = self._drag * u * abs(u)
+        Fx, Fy, Fz = f * self._d_W[0], f * self._d_W[1], f * self._d_W[2]
+        _, _, _, roll, pitch, yaw = X.tolist() if isinstance(X, np.ndarray) else X
+        ca, sa, cb, sb, cg, sg = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), \
+            math.cos(yaw), math.sin(yaw)
+        px, py, pz = self._p_CCp_P
+        rx = cb * cg * px + (sa * sb * cg - ca * sg) * py + (ca * sb * cg + sa * sg) * pz  # R_WP p_CCp_P
+        ry = cb * sg * px + (sa * sb * sg + ca * cg) * py + (ca * sb * sg - sa * cg) * pz
+        rz = -sb * px + sa * cb * py + ca * cb * pz
+        return np.array([Fx, Fy, Fz, ry * Fz - rz * Fy, rz * Fx - rx * Fz, rx * Fy - ry * Fx])
+
     def _update(self, context, discrete_state):
-        X = self._pose.Eval(context)
         discrete_state.get_mutable_vector(0).SetFromVector(
-            wind_wrench(self._config, X, context.get_time(), self._components))
+            self.wrench_one(self._pose.Eval(context), context.get_time()))
