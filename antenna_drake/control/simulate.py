@@ -19,6 +19,17 @@ modal accuracy). ``SimulationConfig.bushing_stiffness_n_per_m`` (default
 integrator about 30 % faster; the effect on the tracking error of the paper
 maneuver was measured to be below 1e-7 deg and 1e-7 m (see the benchmark).
 Set it to None to simulate the scenario's own bushing.
+
+Health checks and incomplete runs
+---------------------------------
+``SimulationConfig.health`` (:class:`antenna_drake.control.health.HealthLimits`)
+is checked by a ``Simulator`` monitor at every integrator step. The first
+violated condition stops the run; :func:`simulate_closed_loop` then raises
+:class:`~antenna_drake.control.health.SimulationHealthError` (or
+:class:`~antenna_drake.control.health.SimulationInterrupted` for SIGINT/SIGTERM
+when a ``stop`` request is passed) whose ``result`` holds the logs up to the
+failure time, with ``summary["complete"] = False`` and ``summary["failure"]``.
+:func:`write_results` marks such a result in every file (see there).
 """
 
 import dataclasses
@@ -28,6 +39,14 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.control.controller import pose_error, rpy_equivalent_error
+from antenna_drake.control.health import (
+    HealthFailure,
+    HealthLimits,
+    HealthMonitor,
+    SimulationHealthError,
+    SimulationInterrupted,
+    StopRequest,
+)
 from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
 from antenna_drake.control.wind import WindConfig
 
@@ -52,8 +71,11 @@ class SimulationConfig:
     leg_springs: bool = False
     # Wind load (None: no wind).
     wind: WindConfig | None = None
+    # Limits checked during the run (see antenna_drake.control.health).
+    health: HealthLimits = dataclasses.field(default_factory=HealthLimits)
 
     def validate(self) -> None:
+        self.health.validate()
         if self.duration_s is not None and not (0 < self.duration_s <= 600):
             raise ValueError(f"duration_s = {self.duration_s} s is outside the allowed range (0, 600] s")
         if not (1e-5 <= self.log_period_s <= 1.0):
@@ -77,6 +99,14 @@ class ClosedLoopResult:
     logs: dict  # name -> array (T, ...)
     summary: dict
     integrator_statistics: dict
+    # Why the run stopped early (None: it reached the requested duration).
+    failure: HealthFailure | None = None
+    # Health limits as applied (the default bushing limit resolved), for the metadata.
+    health_limits: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def complete(self) -> bool:
+        return self.failure is None
 
 
 def scaled_model_scenario(scenario, scale: float):
@@ -114,7 +144,8 @@ def derive_signals(ap, t: np.ndarray, state: np.ndarray, desired_pose: np.ndarra
 
 
 def simulate_closed_loop(scenario, maneuver: "Maneuver | str" = "paper", config: SimulationConfig | None = None,
-                         *, controller_model=None, meshcat=None) -> ClosedLoopResult:
+                         *, controller_model=None, meshcat=None, stop: StopRequest | None = None,
+                         progress=None) -> ClosedLoopResult:
     """Run the Fig. 11 closed loop headless and return its logs and summary.
 
     Parameters
@@ -124,6 +155,23 @@ def simulate_closed_loop(scenario, maneuver: "Maneuver | str" = "paper", config:
     config : SimulationConfig (defaults when None).
     controller_model : the controller's model; default ``ClosedFormModel(scenario)``.
     meshcat : optional Meshcat instance (records an animation; see ``write_animation_html``).
+    stop : optional :class:`StopRequest` polled at every step (set by
+        :func:`antenna_drake.control.health.stop_on_signals`); a request ends
+        the run as ``interrupted``.
+    progress : optional callable ``progress(t_s, duration_s)`` called about
+        every 0.1 s of simulated time (from the monitor).
+
+    Returns
+    -------
+    ClosedLoopResult of a complete run.
+
+    Raises
+    ------
+    SimulationHealthError
+        a health condition stopped the run; ``.failure`` says which, when and
+        which limit; ``.result`` is the partial ClosedLoopResult.
+    SimulationInterrupted
+        ``stop`` was requested (a KeyboardInterrupt; ``.result`` as above).
     """
     from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 
@@ -151,11 +199,24 @@ def simulate_closed_loop(scenario, maneuver: "Maneuver | str" = "paper", config:
     cl.plant.set_pose(cl.plant.plant.GetMyMutableContextFromRoot(ctx), scenario.home_pose)
     integ = ResetIntegratorFromFlags(sim, config.integration_scheme, config.max_step_s)
     integ.set_target_accuracy(config.accuracy)
+    k_sim = plant_scenario.bushing.force_stiffness_n_per_m
+    monitor = HealthMonitor(cl, config.health, scenario.legs.force_limit_n, k_sim, stop, progress=progress,
+                            duration_s=duration)
+    sim.set_monitor(monitor)
     if cl.meshcat_visualizer is not None:
         cl.meshcat_visualizer.StartRecording()
     wall0 = time.perf_counter()
-    sim.Initialize()
-    sim.AdvanceTo(duration)
+    if stop is not None:
+        stop.armed = True
+    try:
+        sim.Initialize()
+        if monitor.failure is None:
+            sim.AdvanceTo(duration)
+    except RuntimeError as e:
+        monitor.failure = _simulator_failure(cl, ctx, e)
+    finally:
+        if stop is not None:
+            stop.armed = False
     wall = time.perf_counter() - wall0
     if cl.meshcat_visualizer is not None:
         cl.meshcat_visualizer.StopRecording()
@@ -170,11 +231,40 @@ def simulate_closed_loop(scenario, maneuver: "Maneuver | str" = "paper", config:
     if "wind_wrench" in raw:
         logs["wind_wrench"] = raw["wind_wrench"].data().T
     stats = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in integ.GetStatisticsSummary()}
-    return ClosedLoopResult(scenario.name, maneuver, config, logs, summarize(logs, duration, wall), stats)
+    failure = monitor.failure
+    t_end = duration if failure is None else float(ctx.get_time())
+    summary = summarize(logs, t_end, wall)
+    summary.update({"complete": failure is None, "failure": None if failure is None else failure.as_dict(),
+                    "requested_duration_s": float(duration)})
+    limits = {**dataclasses.asdict(config.health), "max_bushing_deflection_m": monitor.max_bushing_deflection_m}
+    result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure, limits)
+    if failure is not None:
+        if failure.condition == "interrupted":
+            raise SimulationInterrupted(failure, result, None if stop is None else stop.signum)
+        raise SimulationHealthError(failure, result)
+    return result
+
+
+def _simulator_failure(cl, root_context, error: RuntimeError) -> HealthFailure:
+    """Classify an exception of the simulator as ``non_finite_state`` or ``simulator_error``."""
+    t = float(root_context.get_time())
+    ap = cl.plant
+    x = ap.plant.GetPositionsAndVelocities(ap.plant.GetMyContextFromRoot(root_context))
+    u = cl.controller.GetOutputPort("actuator_forces").Eval(cl.controller.GetMyContextFromRoot(root_context))
+    text = " ".join(str(error).split())
+    if "nan" in text.lower() or not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
+        return HealthFailure("non_finite_state", t, None, None,
+                             f"non_finite_state: the simulation produced a value that is not finite at "
+                             f"t = {t:.6g} s (limit: every state, actuation and applied force finite); "
+                             f"simulator: {text}")
+    return HealthFailure("simulator_error", t, None, None,
+                         f"simulator_error: the simulator failed at t = {t:.6g} s: {text}")
 
 
 def summarize(logs: dict, duration_s: float, wall_time_s: float) -> dict:
-    """The run's headline numbers (JSON-ready)."""
+    """The run's headline numbers (JSON-ready); NaN for an empty log."""
+    if logs["time_s"].size == 0:
+        logs = {k: np.full((1, *np.shape(v)[1:]), np.nan) for k, v in logs.items()}
     rpy_deg = np.degrees(np.abs(logs["rpy_error_rad"]))
     return {
         "max_tracking_error_deg": float(rpy_deg.max()),
@@ -222,8 +312,17 @@ def _csv_columns(logs: dict) -> tuple[list[str], np.ndarray]:
 def write_results(result: ClosedLoopResult, out_dir, scenario, extra_metadata: dict | None = None) -> dict:
     """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` and plots.
 
-    ``out_dir`` must already be prepared (``antenna_drake.io.prepare_output_dir``).
-    Every file is written atomically. Returns {file kind: path}.
+    ``out_dir`` must already exist (normally the staging folder of
+    ``antenna_drake.io.staged_output_dir``). Every file is written atomically.
+    ``metadata.json`` records the package versions, git revision, scenario
+    (YAML), wind seed, maneuver, simulation and health settings, and
+    ``complete``. A result that stopped early (``result.failure``) is marked in
+    every file: ``"complete": false`` and ``"failure"`` (condition, time_s,
+    value, limit, message) in ``summary.json`` and ``metadata.json``; a first
+    line ``# INCOMPLETE: <message>`` in ``closed_loop.csv`` (before the column
+    names); ``complete = False`` in ``closed_loop.npz``; a file
+    ``INCOMPLETE.txt`` with the message; a red note on the plots.
+    Returns {file kind: path}.
     """
     import io as _io
     from pathlib import Path
@@ -233,10 +332,12 @@ def write_results(result: ClosedLoopResult, out_dir, scenario, extra_metadata: d
 
     out = Path(out_dir)
     buf = _io.BytesIO()
-    np.savez_compressed(buf, **result.logs)
+    np.savez_compressed(buf, **result.logs, complete=np.bool_(result.complete))
     files = {"npz": atomic_write_bytes(out / "closed_loop.npz", buf.getvalue())}
     names, table = _csv_columns(result.logs)
     sbuf = _io.StringIO()
+    if not result.complete:
+        sbuf.write(f"# INCOMPLETE: {result.failure.message}\n")
     np.savetxt(sbuf, table, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
     files["csv"] = atomic_write_text(out / "closed_loop.csv", sbuf.getvalue())
     cfg = dataclasses.asdict(result.config)
@@ -245,6 +346,9 @@ def write_results(result: ClosedLoopResult, out_dir, scenario, extra_metadata: d
         "simulation": cfg,
         "controller": dataclasses.asdict(scenario.controller),
         "integrator_statistics": result.integrator_statistics,
+        "health_limits": result.health_limits,
+        "complete": result.complete,
+        "failure": None if result.complete else result.failure.as_dict(),
         "summary": result.summary,
         "tracking_error_definition": "position: p_d - p (world); rotation: E(rpy_d)^-1 log(R_d R^T), deg per "
                                      "roll/pitch/yaw",
@@ -252,10 +356,18 @@ def write_results(result: ClosedLoopResult, out_dir, scenario, extra_metadata: d
     })
     files["metadata"] = atomic_write_json(out / "metadata.json", meta)
     files["summary"] = atomic_write_json(out / "summary.json", result.summary)
+    if not result.complete:
+        f = result.failure
+        files["incomplete"] = atomic_write_text(
+            out / "INCOMPLETE.txt", f"This run is INCOMPLETE: it stopped at t = {f.time_s:.6g} s "
+                                    f"(condition {f.condition}).\n{f.message}\n")
     from antenna_drake.control.plots import plot_actuator_forces, plot_tracking_error
 
     for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
         fig = fn(result)
+        if not result.complete:
+            fig.text(0.01, 0.005, f"INCOMPLETE: stopped at t = {result.failure.time_s:.4g} s "
+                                  f"({result.failure.condition})", color="red", fontsize=8, va="bottom")
         b = _io.BytesIO()
         fig.savefig(b, format="png", dpi=110)
         import matplotlib.pyplot as plt

@@ -1,0 +1,322 @@
+"""Simulation health: limits, the in-simulation monitor, and how a run is stopped.
+
+A closed-loop run is checked while it is simulated, by a ``Simulator`` monitor
+(:meth:`pydrake.systems.analysis.Simulator.set_monitor`, called at the end of
+every integrator step). The first violated condition stops the run
+(``EventStatus.ReachedTermination``); the logs up to that time are kept and the
+run is reported incomplete (:class:`SimulationHealthError` carries the partial
+result). The conditions, by name:
+
+``non_finite_state``
+    a plant position or velocity is NaN or infinite (checked every step). Drake
+    itself refuses a NaN actuation or applied force during the step; that
+    error is reported under the same name.
+``bushing_deflection``
+    a bushing deflection ``|d_i|`` (the loop-closure error at a platform joint
+    B_i, :func:`antenna_drake.control.diagram.bushing_deflections_from_state`)
+    exceeds ``max_bushing_deflection_m`` (checked every step).
+``forward_kinematics``
+    Newton forward kinematics from the simulated leg lengths (warm-started at
+    the previous solution, like an encoder-based pose estimator) does not
+    converge, or its pose differs from the plant's platform pose by more than
+    the tolerances (checked every ``fk_check_period_s``).
+``actuator_saturation``
+    at least one leg force has been clipped at the force limit without
+    interruption for longer than ``max_saturation_time_s``. The controller's
+    ``saturated`` flag is held between its updates, which happen at step
+    starts, so the saturated time is exact to the step.
+``simulator_error``
+    the simulator raised (for example an integrator that cannot converge).
+``interrupted``
+    SIGINT or SIGTERM arrived during the simulation (see :func:`stop_on_signals`).
+
+Default bushing limit
+---------------------
+The bushing closes a kinematic loop that is rigid in the real mechanism; its
+force ``k |d|`` is the joint's constraint force. At a platform joint that force
+is essentially the leg force, which the controller clips at
+``legs.force_limit_n`` (the legs' own weight and inertia add a few per cent).
+A deflection at which the bushing would carry ``BUSHING_FORCE_FACTOR`` (2)
+times the largest force an actuator can apply therefore means the model no
+longer represents a closed joint (an integrator blow-up or an unmodelled
+impact). With ``max_bushing_deflection_m = None`` the limit is
+``2 force_limit_n / k_bushing``: 1.2e-4 m for the paper scenarios' 60 kN limit
+and the simulated 1e9 N/m bushing (the nominal paper maneuver reaches about
+1.3e-7 m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import signal
+import threading
+from contextlib import contextmanager
+
+import numpy as np
+
+from antenna_drake import kinematics as kin
+
+#: Bushing force, as a multiple of the actuator force limit, that defines the default deflection limit.
+BUSHING_FORCE_FACTOR = 2.0
+
+#: Every condition that can stop a run (see the module docstring).
+CONDITIONS = ("non_finite_state", "bushing_deflection", "forward_kinematics", "actuator_saturation",
+              "simulator_error", "interrupted")
+
+
+@dataclasses.dataclass
+class HealthLimits:
+    """Limits checked during a closed-loop run (``SimulationConfig.health``)."""
+
+    # Largest bushing deflection |d_i|, m (None: BUSHING_FORCE_FACTOR * force_limit_n / bushing stiffness).
+    max_bushing_deflection_m: float | None = None
+    # Longest uninterrupted actuator saturation, s (None: no limit).
+    max_saturation_time_s: float | None = 0.1
+    # Check forward kinematics from the leg lengths against the platform pose.
+    check_forward_kinematics: bool = True
+    # Largest |p_fk - p| of the platform centre, m.
+    fk_position_tolerance_m: float = 1.0e-4
+    # Largest rotation angle between the forward-kinematics and the platform attitude, rad.
+    fk_rotation_tolerance_rad: float = 1.0e-4
+    # Newton forward kinematics converges when every leg length error is below this, m.
+    fk_residual_tolerance_m: float = 1.0e-9
+    # Period of the forward-kinematics check, s (the other checks run at every step).
+    fk_check_period_s: float = 1.0e-2
+
+    def validate(self) -> None:
+        def rng(name, v, lo, hi):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f"health.{name} = {v} is outside the allowed range [{lo:g}, {hi:g}]")
+
+        if self.max_bushing_deflection_m is not None:
+            rng("max_bushing_deflection_m", self.max_bushing_deflection_m, 1e-12, 1.0)
+        if self.max_saturation_time_s is not None:
+            rng("max_saturation_time_s", self.max_saturation_time_s, 0.0, 3600.0)
+        rng("fk_position_tolerance_m", self.fk_position_tolerance_m, 1e-15, 1.0)
+        rng("fk_rotation_tolerance_rad", self.fk_rotation_tolerance_rad, 1e-15, math.pi)
+        rng("fk_residual_tolerance_m", self.fk_residual_tolerance_m, 1e-15, 1e-3)
+        rng("fk_check_period_s", self.fk_check_period_s, 1e-5, 10.0)
+        if not isinstance(self.check_forward_kinematics, bool):
+            raise ValueError(f"health.check_forward_kinematics = {self.check_forward_kinematics!r} must be true/false")
+
+    def bushing_limit_m(self, force_limit_n: float, bushing_stiffness_n_per_m: float) -> float:
+        """The deflection limit in force, m (the default derived as documented above)."""
+        if self.max_bushing_deflection_m is not None:
+            return float(self.max_bushing_deflection_m)
+        return BUSHING_FORCE_FACTOR * float(force_limit_n) / float(bushing_stiffness_n_per_m)
+
+
+@dataclasses.dataclass
+class HealthFailure:
+    """Why and when a run stopped (JSON-ready through :meth:`as_dict`)."""
+
+    condition: str  # one of CONDITIONS
+    time_s: float  # simulated time at which it was detected, s
+    value: float | None  # the offending value (unit as in ``limit_description``), if any
+    limit: float | None  # the limit it crossed, if any
+    message: str  # one line naming the condition, the time and the limit
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+class SimulationHealthError(RuntimeError):
+    """A health condition stopped the run; ``result`` holds the logs up to ``failure.time_s``."""
+
+    def __init__(self, failure: HealthFailure, result=None):
+        super().__init__(failure.message)
+        self.failure = failure
+        self.result = result
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """SIGINT/SIGTERM stopped the run; ``result`` holds the logs up to ``failure.time_s``."""
+
+    def __init__(self, failure: HealthFailure, result=None, signum: int | None = None):
+        super().__init__(failure.message)
+        self.failure = failure
+        self.result = result
+        self.signum = signum
+
+
+class StopRequest:
+    """A stop flag the monitor polls at every step; set by :func:`stop_on_signals`'s handler.
+
+    ``armed`` is True while :func:`antenna_drake.control.simulate.simulate_closed_loop`
+    is simulating; only then does a signal just set the flag (the run ends at
+    the next step and keeps its partial log).
+    """
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.armed = False
+
+    def request(self, signum: int) -> None:
+        self.signum = int(signum)
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+
+@contextmanager
+def stop_on_signals(stop: StopRequest, signums=(signal.SIGINT, signal.SIGTERM)):
+    """While active, SIGINT/SIGTERM stop a simulation cleanly or abort everything else.
+
+    During a simulation (``stop.armed``) the first signal sets ``stop``; the
+    run then ends at the next step as ``interrupted``. Otherwise (before or
+    after the simulation, or a second signal) the handler records the signal
+    in ``stop`` and raises ``KeyboardInterrupt`` at once, so ``finally``
+    blocks and :func:`antenna_drake.io.staged_output_dir` clean up. Outside
+    the main thread (where Python cannot install handlers) this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum, frame):
+        if stop.armed and not stop.requested:
+            stop.request(signum)
+            return
+        if not stop.requested:
+            stop.request(signum)
+        raise KeyboardInterrupt(f"{signal.Signals(signum).name} received")
+
+    previous = {s: signal.signal(s, handler) for s in signums}
+    try:
+        yield stop
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+class HealthMonitor:
+    """The ``Simulator`` monitor of a closed loop (``simulator.set_monitor(monitor)``).
+
+    Parameters
+    ----------
+    closed_loop : :class:`antenna_drake.control.diagram.ClosedLoop`
+    limits : HealthLimits
+    force_limit_n : actuator force limit, N
+    bushing_stiffness_n_per_m : stiffness of the simulated bushings, N/m
+    stop : optional StopRequest polled at every step (condition ``interrupted``)
+    progress : optional ``progress(t_s, duration_s)``, called every ``progress_period_s`` of simulated time
+
+    After the run, ``failure`` is None or the :class:`HealthFailure` that
+    stopped it. ``max_bushing_deflection_m`` is the resolved limit.
+    """
+
+    def __init__(self, closed_loop, limits: HealthLimits, force_limit_n: float,
+                 bushing_stiffness_n_per_m: float, stop: StopRequest | None = None, *,
+                 progress=None, duration_s: float = float("nan"), progress_period_s: float = 0.1):
+        from antenna_drake.control.diagram import bushing_deflections_from_state
+
+        limits.validate()
+        self._deflections = bushing_deflections_from_state
+        self._cl = closed_loop
+        self._ap = closed_loop.plant
+        self._limits = limits
+        self._stop = stop
+        self.max_bushing_deflection_m = limits.bushing_limit_m(force_limit_n, bushing_stiffness_n_per_m)
+        self._R_WF = kin.universal_joint_frames(self._ap.geometry)
+        self._saturated_port = closed_loop.controller.GetOutputPort("saturated")
+        self._t_prev = 0.0
+        self._sat_since: float | None = None
+        self._next_fk_s = 0.0
+        self._X_fk: np.ndarray | None = None
+        self._progress = progress
+        self._duration_s = float(duration_s)
+        self._progress_period_s = float(progress_period_s)
+        self._next_progress_s = 0.0
+        self.failure: HealthFailure | None = None
+
+    # --------------------------------------------------------------
+    def _fail(self, condition, t, value, limit, message):
+        from pydrake.systems.framework import EventStatus
+
+        self.failure = HealthFailure(condition, float(t), None if value is None else float(value),
+                                     None if limit is None else float(limit), message)
+        return EventStatus.ReachedTermination(self._cl.diagram, message)
+
+    def __call__(self, root_context):
+        from pydrake.systems.framework import EventStatus
+
+        if self.failure is not None:
+            return EventStatus.ReachedTermination(self._cl.diagram, self.failure.message)
+        t = root_context.get_time()
+        t_prev, self._t_prev = self._t_prev, t
+        if self._progress is not None and t >= self._next_progress_s:
+            self._next_progress_s = t + self._progress_period_s
+            self._progress(t, self._duration_s)
+        if self._stop is not None and self._stop.requested:
+            name = signal.Signals(self._stop.signum).name
+            return self._fail("interrupted", t, None, None,
+                              f"interrupted: {name} received, simulation stopped at t = {t:.6g} s")
+        ap = self._ap
+        plant_ctx = ap.plant.GetMyContextFromRoot(root_context)
+        x = ap.plant.GetPositionsAndVelocities(plant_ctx)
+        if not np.all(np.isfinite(x)):
+            bad = np.flatnonzero(~np.isfinite(x))
+            return self._fail("non_finite_state", t, None, None,
+                              f"non_finite_state: plant state is not finite at t = {t:.6g} s ({bad.size} of "
+                              f"{x.size} entries, first index {bad[0]}; limit: every entry finite)")
+        q = x[: ap.plant.num_positions()]
+        d = np.linalg.norm(self._deflections(ap, q, self._R_WF), axis=-1)
+        k = int(np.argmax(d))
+        if d[k] > self.max_bushing_deflection_m:
+            return self._fail("bushing_deflection", t, d[k], self.max_bushing_deflection_m,
+                              f"bushing_deflection: bushing {k + 1} deflected {d[k]:.4g} m at t = {t:.6g} s, "
+                              f"above the limit max_bushing_deflection_m = {self.max_bushing_deflection_m:.4g} m")
+        tmax = self._limits.max_saturation_time_s
+        if tmax is not None:
+            ctrl_ctx = self._cl.controller.GetMyContextFromRoot(root_context)
+            saturated = self._saturated_port.Eval(ctrl_ctx)[0] > 0.5
+            if not saturated:
+                self._sat_since = None
+            else:
+                # The flag was set by the update at the start of the step that ended now.
+                if self._sat_since is None:
+                    self._sat_since = t_prev
+                dur = t - self._sat_since
+                if dur > tmax:
+                    return self._fail("actuator_saturation", t, dur, tmax,
+                                      f"actuator_saturation: leg forces clipped at the force limit for {dur:.6g} s "
+                                      f"without interruption (since t = {self._sat_since:.6g} s) at t = {t:.6g} s, "
+                                      f"above the limit max_saturation_time_s = {tmax:.6g} s")
+        if self._limits.check_forward_kinematics and t >= self._next_fk_s:
+            self._next_fk_s = t + self._limits.fk_check_period_s
+            status = self._check_fk(t, q)
+            if status is not None:
+                return status
+        return EventStatus.DidNothing()
+
+    def _check_fk(self, t, q):
+        from antenna_drake.control.controller import rotation_vector
+
+        ap, lim = self._ap, self._limits
+        X = q[ap.platform_q_index]
+        lengths = ap.home_lengths_m + q[ap.leg_q_index]
+        X0 = ap.geometry.home_pose if self._X_fk is None else self._X_fk
+        fk = kin.forward_kinematics(ap.geometry, lengths, X0, tolerance_m=lim.fk_residual_tolerance_m,
+                                    raise_on_failure=False)
+        if not fk.converged[0]:
+            return self._fail("forward_kinematics", t, fk.residual_m[0], lim.fk_residual_tolerance_m,
+                              f"forward_kinematics: Newton forward kinematics did not converge at t = {t:.6g} s "
+                              f"(leg length residual {fk.residual_m[0]:.3g} m, limit fk_residual_tolerance_m = "
+                              f"{lim.fk_residual_tolerance_m:.3g} m)")
+        X_fk = fk.pose[0]
+        self._X_fk = X_fk
+        dp = float(np.linalg.norm(X_fk[:3] - X[:3]))
+        angle = float(np.linalg.norm(rotation_vector(kin.rpy_to_rotation(X[3:]) @ kin.rpy_to_rotation(X_fk[3:]).T)))
+        if dp > lim.fk_position_tolerance_m:
+            return self._fail("forward_kinematics", t, dp, lim.fk_position_tolerance_m,
+                              f"forward_kinematics: pose from the leg lengths differs from the platform pose by "
+                              f"{dp:.4g} m at t = {t:.6g} s, above the limit fk_position_tolerance_m = "
+                              f"{lim.fk_position_tolerance_m:.4g} m")
+        if angle > lim.fk_rotation_tolerance_rad:
+            return self._fail("forward_kinematics", t, angle, lim.fk_rotation_tolerance_rad,
+                              f"forward_kinematics: attitude from the leg lengths differs from the platform "
+                              f"attitude by {angle:.4g} rad at t = {t:.6g} s, above the limit "
+                              f"fk_rotation_tolerance_rad = {lim.fk_rotation_tolerance_rad:.4g} rad")
+        return None
