@@ -22,6 +22,7 @@ import sys
 COMMAND_MODULES = [
     "info",
     "reproduce",
+    "calibrate",
     "export_sdf",
     "simulate",
     "sweep",
