@@ -39,7 +39,6 @@ import csv
 import dataclasses
 import hashlib
 import io
-import itertools
 import json
 import math
 import os
@@ -500,7 +499,7 @@ class ModalMetric(Metric):
         results = ctx.cache["modal_results"] = {"method": self.method}  # reused by the FRF metric
         for i, x in enumerate(X):  # one Drake evaluation per pose
             try:
-                r = an.analyse(x, method=self.method)
+                r = an.analyse(x, method=self.method, check_workspace=False)  # checked in run_chunk
             except Exception as e:
                 errors[i] = f"{type(e).__name__}: {e}"
                 continue
@@ -555,7 +554,7 @@ class HarmonicMetric(Metric):
         errors = {}
         for i, x in enumerate(X):
             try:
-                r = cached.get(x.tobytes()) or an.analyse(x, method=self.method)
+                r = cached.get(x.tobytes()) or an.analyse(x, method=self.method, check_workspace=False)
                 h = harmonic_response(r, amplitude_n=self.amplitude_n, damping_ratio=self.damping_ratio,
                                       f_min_hz=0.0, f_max_hz=self.f_max_hz, num_frequencies=2)
             except Exception as e:

@@ -28,7 +28,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 REPEATS = 2
 PAYLOADS = 16
@@ -80,22 +79,35 @@ def measure() -> list[dict]:
     big = sw.make_spec([f"payload_mass_kg=0:2000:{PAYLOADS}", *grid])
     n = big.num_samples
 
-    def one():
-        sw._GROUP_CACHE.clear()
-        return _run(big, scenario, workers=1)
+    def cpu_s():
+        a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
-    t1, t1_min, r1 = _median(one)
-    rows.append(dict(benchmark=f"sweep {n} samples, 1 worker (in-process)", value=n / t1, unit="samples/s",
-                     detail=f"{t1:.2f} s (min {t1_min:.2f} s); chunk compute {r1.compute_time_s:.2f} s",
-                     target="", ok=None))
-    t2, t2_min, r2 = _median(lambda: _run(big, scenario, workers=2))
+    # 1 and 2 workers alternate, so a change of the background load hits both alike.
+    t1s, t2s, c1s, c2s, loads = [], [], [], [], []
+    for _ in range(REPEATS):
+        for workers, ts, cs in ((1, t1s, c1s), (2, t2s, c2s)):
+            sw._GROUP_CACHE.clear()
+            loads.append(os.getloadavg()[0])
+            c0 = cpu_s()
+            t, r = _run(big, scenario, workers=workers)
+            cs.append(cpu_s() - c0)
+            ts.append(t)
+    t1, t2 = statistics.median(t1s), statistics.median(t2s)
+    c1, c2 = statistics.median(c1s), statistics.median(c2s)
     eff = t1 / (2 * t2)
+    rows.append(dict(benchmark=f"sweep {n} samples, 1 worker (in-process)", value=n / t1, unit="samples/s",
+                     detail=f"{t1:.2f} s (runs {', '.join(f'{x:.2f}' for x in t1s)}); CPU {c1:.2f} s",
+                     target="", ok=None))
     rows.append(dict(benchmark=f"sweep {n} samples, 2 local processes", value=n / t2, unit="samples/s",
-                     detail=f"{t2:.2f} s (min {t2_min:.2f} s), spawn start-up included; chunk compute "
-                            f"{r2.compute_time_s:.2f} s summed over both workers", target="", ok=None))
+                     detail=f"{t2:.2f} s (runs {', '.join(f'{x:.2f}' for x in t2s)}), spawn start-up included; "
+                            f"CPU {c2:.2f} s", target="", ok=None))
     rows.append(dict(benchmark="scaling efficiency, 2 local processes", value=100 * eff, unit="%",
-                     detail=f"t1 / (2 t2) = {t1:.2f} / (2 x {t2:.2f}); per-chunk slowdown with 2 running "
-                            f"{r2.compute_time_s / r1.compute_time_s:.2f}x", target=">= 80 %", ok=eff >= 0.8))
+                     detail=f"wall t1 / (2 t2); load during runs {min(loads):.2f}-{max(loads):.2f}",
+                     target=">= 80 %", ok=eff >= 0.8))
+    rows.append(dict(benchmark="CPU-work efficiency, 2 local processes", value=100 * c1 / c2, unit="%",
+                     detail="CPU time 1 worker / CPU time 2 workers (extra work of going parallel; "
+                            "upper bound of the wall efficiency on an idle machine)", target="", ok=None))
 
     ts, _, _ = _median(lambda: _run(sw.make_spec(["roll_deg=0:0:1", "pitch_deg=0:1:2"]), scenario, workers=2))
     rows.append(dict(benchmark="local process start-up (spawn, imports, plant build)", value=ts, unit="s",

@@ -11,7 +11,6 @@ import pytest
 
 from antenna_drake import sweep as sw
 from antenna_drake.io import OutputExistsError
-from antenna_drake.scenario import ScenarioError
 
 
 # ----------------------------------------------------------------------
