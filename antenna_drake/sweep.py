@@ -11,10 +11,11 @@ written to one CSV file.
 Execution
 ---------
 The sample table is cut into chunks of ``chunk_size`` rows (scenario grid
-parameters vary slowest, so the poses of one scenario are contiguous). A chunk is a picklable :class:`ChunkTask` (base
-scenario, parameter rows, metrics); whoever runs it builds the plant once per
-scenario group and keeps it for later chunks (a per-process cache), so each
-worker builds its own plant. Chunks run
+parameters vary slowest, so the poses of one scenario are contiguous). A
+chunk is a picklable :class:`ChunkTask` (base scenario, parameter rows,
+metrics); whoever runs it builds the plant once per scenario group and keeps
+it for later chunks (a per-process cache of :class:`GroupContext`), so each
+worker builds its own plant, once per scenario. Chunks run
 
 * in this process (``workers=1``),
 * in ``workers`` local processes (``concurrent.futures`` with ``spawn``), or
@@ -30,6 +31,20 @@ the parts folder.
 
 Floats are written with ``repr`` (shortest round-trip form), so a CSV read back
 gives the computed doubles exactly and two runs can be compared byte for byte.
+(CSV rather than Parquet: exact, no extra dependency; a 1e5-sample sweep with
+every metric is about 40 MB.)
+
+Metrics (columns, units in the names): ``kinematics`` (always), ``static_forces``
+and ``dynamic_forces`` (closed-form Newton-Euler model), ``modal`` (first six
+frequencies; lowest closure mode with ``method="linearize"``), ``harmonic``
+(exact FRF peaks for 500 N at C), ``tracking`` (closed loop, opt-in).
+
+Examples
+--------
+>>> from antenna_drake.scenario import load_scenario
+>>> spec = make_spec(["roll_deg=-20:20:9", "pitch_deg=-20:20:9"])
+>>> spec.num_samples, spec.names
+(81, ['roll_deg', 'pitch_deg'])
 """
 
 from __future__ import annotations
