@@ -39,7 +39,7 @@ def main():
         ("paper_k1", "bushing 1e9 + wind", SimulationConfig(wind=WindConfig()), None),
         ("paper_10t", "bushing 1e9 (default)", SimulationConfig(), None),
         ("paper_k1", "pd_legs, bushing 1e9", SimulationConfig(), "pd_legs"),
-        ("paper_k1", "batched model call (old)", SimulationConfig(), "batched_call"),
+        ("paper_k1", "batched model call (N = 1)", SimulationConfig(), "batched_call"),
         ("paper_k1", "accuracy 1e-2", SimulationConfig(accuracy=1e-2), None),
         ("paper_k1", "accuracy 1e-4", SimulationConfig(accuracy=1e-4), None),
     ]
