@@ -1,0 +1,303 @@
+"""Issue 8 (simulation parts): health checks stop a run with a clear error and a partial log marked
+incomplete; outputs are staged (a killed run leaves the previous results intact); runs are deterministic."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from antenna_drake.control.health import (
+    HealthLimits,
+    SimulationHealthError,
+    SimulationInterrupted,
+    StopRequest,
+)
+from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
+from antenna_drake.scenario import load_scenario
+
+REF_DURATION_S = 1.0
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("paper_k1")
+
+
+@pytest.fixture(scope="module")
+def reference(scenario):
+    """A healthy run of the paper maneuver's first second with the default limits."""
+    return simulate_closed_loop(scenario, "paper", SimulationConfig(duration_s=REF_DURATION_S))
+
+
+def _fail(scenario, config, **kw):
+    with pytest.raises(SimulationHealthError) as e:
+        simulate_closed_loop(scenario, "paper", config, **kw)
+    return e.value
+
+
+def _assert_partial(err, condition, reference=None):
+    """The error names condition, time and limit; the partial log ends at the failure and is marked."""
+    f, r = err.failure, err.result
+    assert f.condition == condition
+    assert str(err).startswith(condition) and f"t = {f.time_s:.6g} s" in str(err)
+    assert r.summary["complete"] is False and not r.complete
+    assert r.summary["failure"]["condition"] == condition
+    t = r.logs["time_s"]
+    assert t[-1] <= f.time_s + 1e-12 and f.time_s - t[-1] < 1.0e-3 + 1e-12  # kept up to the failure
+    assert r.summary["simulated_time_s"] == pytest.approx(f.time_s)
+    if reference is not None:  # the kept samples are exactly those of a healthy run (the monitor only reads)
+        n = t.size
+        for k in ("time_s", "platform_pose", "actuator_forces_n", "bushing_deflection_m"):
+            np.testing.assert_array_equal(r.logs[k], reference.logs[k][:n])
+    return f, r
+
+
+def test_default_limits_pass_the_nominal_run_and_resolve_the_bushing_limit(reference, scenario):
+    assert reference.complete and reference.summary["complete"] is True
+    limit = reference.health_limits["max_bushing_deflection_m"]
+    # Default: twice the actuator force limit carried by the simulated 1e9 N/m bushing.
+    assert limit == pytest.approx(2 * scenario.legs.force_limit_n / 1e9)
+    # Its rationale: a platform joint's bushing force k |d| is about the leg force (two-force legs).
+    force_n = 1e9 * reference.summary["max_bushing_deflection_m"]
+    assert 0.5 < force_n / reference.summary["max_actuator_force_n"] < 1.5
+
+
+def test_bushing_deflection_stops_at_the_first_sample_above_the_limit(scenario, reference):
+    d = np.linalg.norm(reference.logs["bushing_deflection_m"], axis=-1).max(axis=1)  # (T,)
+    t = reference.logs["time_s"]
+    # The gravity load overshoots at the first step (t = 1 ms); the slew then loads the joints more.
+    # A limit crossed mid-run: halfway between that overshoot and the largest deflection.
+    limit = 0.5 * (d[t <= 0.01].max() + d.max())
+    k = int(np.argmax(d > limit))
+    assert 0.1 < t[k] < REF_DURATION_S
+    err = _fail(scenario, SimulationConfig(duration_s=REF_DURATION_S,
+                                           health=HealthLimits(max_bushing_deflection_m=limit)))
+    f, r = _assert_partial(err, "bushing_deflection", reference)
+    assert t[k - 1] < f.time_s <= t[k] + 1e-12
+    assert f.limit == limit and f.value > limit
+    assert f"max_bushing_deflection_m = {limit:.4g} m" in str(err)
+
+
+def test_saturation_beyond_the_allowed_time_stops_the_run(scenario):
+    # A force limit below each leg's share of the weight (about 144 N at rest): saturated from t = 0.
+    weak = dataclasses.replace(scenario, legs=dataclasses.replace(scenario.legs, force_limit_n=100.0))
+    err = _fail(weak, SimulationConfig(duration_s=0.2, health=HealthLimits(max_saturation_time_s=0.02)))
+    f, r = _assert_partial(err, "actuator_saturation")
+    dt = weak.controller.control_period_s
+    assert 0.02 < f.time_s <= 0.02 + dt + 1e-12 and f.limit == 0.02 and f.value > 0.02
+    assert "max_saturation_time_s = 0.02 s" in str(err)
+    assert np.all(r.logs["saturated"] == 1.0)
+    assert np.allclose(np.abs(r.logs["actuator_forces_n"][1:]), 100.0)
+    # The clipped legs cannot hold the platform: it sinks.
+    z = r.logs["platform_pose"][:, 2]
+    assert z[-1] < z[0] - 1e-6
+    # Without the saturation limit the same run goes on (so the limit, not something else, stopped it).
+    ok = simulate_closed_loop(weak, "paper", SimulationConfig(duration_s=0.03,
+                                                              health=HealthLimits(max_saturation_time_s=None)))
+    assert ok.complete and ok.summary["saturated_fraction"] == 1.0
+
+
+def test_forward_kinematics_mismatch_stops_the_run(scenario, reference):
+    # Leg-length forward kinematics equals the platform pose only up to the bushing deflections
+    # (~1e-7 m): exact at t = 0 (assembled without deflection), off by ~1e-7 m at the next check.
+    lim = HealthLimits(fk_position_tolerance_m=1e-12, fk_rotation_tolerance_rad=1.0, fk_check_period_s=0.01)
+    err = _fail(scenario, SimulationConfig(duration_s=REF_DURATION_S, health=lim))
+    f, r = _assert_partial(err, "forward_kinematics", reference)
+    assert f.time_s == pytest.approx(0.01, abs=1e-9)
+    d = np.linalg.norm(r.logs["bushing_deflection_m"][-1], axis=-1).max()
+    assert 0.1 * d < f.value < 10 * d
+    assert "fk_position_tolerance_m = 1e-12 m" in str(err)
+
+
+class _NaNAfter:
+    """The controller's model, returning NaN terms after ``n`` evaluations (a model bug)."""
+
+    def __init__(self, model, n):
+        self._m, self._n, self.calls = model, n, 0
+        self.geometry = model.geometry
+
+    def task_space_terms(self, X, V):
+        self.calls += 1
+        M, h = self._m.task_space_terms(X, V)
+        return (M, h * np.nan) if self.calls > self._n else (M, h)
+
+
+def test_non_finite_values_stop_the_run(scenario, reference):
+    from antenna_drake.closed_form import ClosedFormModel
+
+    err = _fail(scenario, SimulationConfig(duration_s=REF_DURATION_S),
+                controller_model=_NaNAfter(ClosedFormModel(scenario), 30))
+    f, r = _assert_partial(err, "non_finite_state")
+    assert 0.025 <= f.time_s <= 0.035 and "finite" in str(err)
+    assert np.all(np.isfinite(r.logs["platform_pose"]))
+    # Before the bad terms the run is the healthy one (to 1e-10 m / rad: this model's terms take the
+    # controller's M a + h path instead of the closed-form inverse dynamics; measured 2e-12).
+    n = r.logs["time_s"].size
+    np.testing.assert_allclose(r.logs["platform_pose"][: n - 2], reference.logs["platform_pose"][: n - 2],
+                               rtol=0, atol=1e-10)
+
+
+def test_stop_request_interrupts_with_partial_log(scenario, reference):
+    stop = StopRequest()
+
+    def progress(t, duration):
+        if t >= 0.1:
+            stop.request(signal.SIGTERM)
+
+    with pytest.raises(SimulationInterrupted) as e:
+        simulate_closed_loop(scenario, "paper", SimulationConfig(duration_s=REF_DURATION_S), stop=stop,
+                             progress=progress)
+    f, r = _assert_partial(e.value, "interrupted", reference)
+    assert 0.1 <= f.time_s < 0.11 and "SIGTERM" in str(e.value)
+
+
+@pytest.mark.parametrize("field, value", [("max_bushing_deflection_m", -1.0), ("max_saturation_time_s", np.inf),
+                                          ("fk_position_tolerance_m", 0.0), ("fk_check_period_s", 100.0)])
+def test_bad_health_limits_name_the_field(scenario, field, value):
+    cfg = SimulationConfig(duration_s=0.01, health=HealthLimits(**{field: value}))
+    with pytest.raises(ValueError, match=f"health.{field} = .* allowed range"):
+        simulate_closed_loop(scenario, "paper", cfg)
+
+
+# ----------------------------------------------------------------------
+# CLI: exit codes, marked files, staged output, kill, determinism
+# ----------------------------------------------------------------------
+def _files(d: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(d.iterdir())}
+
+
+def test_cli_health_failure_exits_3_and_marks_every_file(tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    out = tmp_path / "run"
+    rc = main(["simulate", "--duration", "0.05", "--max-bushing-deflection-m", "1e-8", "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert rc == 3
+    assert "bushing_deflection" in cap.err and "max_bushing_deflection_m = 1e-08 m" in cap.err
+    d = json.loads(cap.out)
+    assert d["complete"] is False and d["failure"]["condition"] == "bushing_deflection"
+    assert d["output_dir"] == str(out)  # a new folder: the partial results go there
+    summary = json.loads((out / "summary.json").read_text())
+    meta = json.loads((out / "metadata.json").read_text())
+    for s in (summary, meta):
+        assert s["complete"] is False and s["failure"]["time_s"] == d["failure"]["time_s"]
+    assert meta["health_limits"]["max_bushing_deflection_m"] == 1e-8
+    assert (out / "closed_loop.csv").read_text().startswith("# INCOMPLETE: bushing_deflection")
+    assert "INCOMPLETE" in (out / "INCOMPLETE.txt").read_text()
+    npz = np.load(out / "closed_loop.npz")
+    assert not bool(npz["complete"]) and npz["time_s"][-1] <= d["failure"]["time_s"]
+
+
+@pytest.mark.parametrize("argv, msg", [(["--max-saturation-time-s", "-1"], "--max-saturation-time-s"),
+                                       (["--max-bushing-deflection-m", "0"], "--max-bushing-deflection-m"),
+                                       (["--fk-tolerance-m", "nan"], "--fk-tolerance-m")])
+def test_cli_bad_health_options_name_the_option(argv, msg, tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["simulate", "--out", str(tmp_path / "x"), *argv])
+    assert e.value.code == 2 and msg in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def test_cli_force_replaces_the_folder_as_a_whole(tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "stale.txt").write_text("old")
+    assert main(["simulate", "--duration", "0.01", "--out", str(out), "--force"]) == 0
+    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging folder left
+
+
+def test_killed_run_keeps_previous_results_and_saves_marked_partial_log(tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--duration", "0.02", "--out", str(out)]) == 0
+    capsys.readouterr()
+    before = _files(out)
+    cmd = [sys.executable, "-m", "antenna_drake.cli", "simulate", "--out", str(out), "--force", "--progress",
+           "--json"]  # the full 2 s maneuver: several seconds of work
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 60
+        for line in proc.stderr:  # wait until the simulation is under way
+            if line.startswith("simulate: t = 0.1"):
+                break
+            assert time.monotonic() < deadline
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert "interrupted: SIGTERM" in stderr
+    assert _files(out) == before  # previous results intact, byte for byte
+    partial = tmp_path / "run.incomplete"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "run.incomplete"]
+    d = json.loads(stdout)
+    assert d["complete"] is False and d["failure"]["condition"] == "interrupted"
+    assert d["output_dir"] == str(partial)
+    summary = json.loads((partial / "summary.json").read_text())
+    assert summary["complete"] is False and summary["failure"]["condition"] == "interrupted"
+    t_fail = summary["failure"]["time_s"]
+    assert 0.1 <= t_fail < 2.0
+    assert (partial / "closed_loop.csv").read_text().startswith("# INCOMPLETE: interrupted")
+    logs = np.load(partial / "closed_loop.npz")
+    assert not bool(logs["complete"])
+    assert logs["time_s"][-1] <= t_fail and t_fail - logs["time_s"][-1] < 1.0e-3 + 1e-12
+    assert np.all(np.diff(logs["time_s"]) > 0) and logs["time_s"][0] == 0.0
+
+
+def test_same_inputs_give_identical_numbers(tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    runs = {}
+    for name, seed in (("a", "5"), ("b", "5"), ("c", "6")):
+        out = tmp_path / name
+        assert main(["simulate", "--duration", "0.1", "--wind", "--seed", seed, "--out", str(out)]) == 0
+        runs[name] = out
+    capsys.readouterr()
+    a, b, c = (np.load(runs[k] / "closed_loop.npz") for k in "abc")
+    assert sorted(a.files) == sorted(b.files)
+    for k in a.files:
+        np.testing.assert_array_equal(a[k], b[k])  # bit for bit
+    assert (runs["a"] / "closed_loop.csv").read_bytes() == (runs["b"] / "closed_loop.csv").read_bytes()
+    # The seed matters (so the comparison above could fail), and it is recorded.
+    assert not np.array_equal(a["wind_wrench"], c["wind_wrench"])
+    ma, mb = (json.loads((runs[k] / "metadata.json").read_text()) for k in "ab")
+    assert ma["seed"] == mb["seed"] == 5 and ma["scenario_yaml"] == mb["scenario_yaml"]
+    assert ma["versions"]["drake"] and ma["versions"]["antenna-drake"] and ma["scenario_name"] == "paper_k1"
+    assert ma["options"]["seed"] == 5 and ma["simulation"]["wind"]["seed"] == 5
+
+
+def test_staged_output_dir_keeps_old_folder_on_error_and_can_divert(tmp_path):
+    from antenna_drake import io
+
+    out = tmp_path / "res"
+    with io.staged_output_dir(out) as st:
+        io.atomic_write_text(st.path / "a.txt", "first")
+    with pytest.raises(io.OutputExistsError, match="--force"):
+        with io.staged_output_dir(out):
+            pass
+    with pytest.raises(RuntimeError):
+        with io.staged_output_dir(out, force=True) as st:
+            io.atomic_write_text(st.path / "a.txt", "garbage")
+            raise RuntimeError("boom")
+    assert (out / "a.txt").read_text() == "first"
+    with io.staged_output_dir(out, force=True) as st:
+        st.target = io.free_sibling(out, ".incomplete")
+        io.atomic_write_text(st.path / "a.txt", "partial")
+    assert (out / "a.txt").read_text() == "first"
+    assert (tmp_path / "res.incomplete" / "a.txt").read_text() == "partial"
+    assert io.free_sibling(out, ".incomplete") == tmp_path / "res.incomplete.2"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "res.incomplete"]
