@@ -63,7 +63,8 @@ def test_bushing_deflection_formula_matches_drake_frames(scenario_k1, rng):
     for x in X:
         q = ap.assembled_positions(x) + rng.normal(size=ap.plant.num_positions()) * 1e-4
         ap.plant.SetPositions(ctx, q)
-        np.testing.assert_allclose(bushing_deflections_from_state(ap, q), ap.bushing_deflections(ctx), atol=1e-13)
+        np.testing.assert_allclose(bushing_deflections_from_state(ap, q), ap.bushing_deflections(ctx),
+                                   atol=1e-12)  # 1e-4 m deflections of 1 m coordinates: rounding ~2e-13
 
 
 def test_wind_gust_variance_matches_kaimal_band():
