@@ -301,3 +301,20 @@ def test_staged_output_dir_keeps_old_folder_on_error_and_can_divert(tmp_path):
     assert (tmp_path / "res.incomplete" / "a.txt").read_text() == "partial"
     assert io.free_sibling(out, ".incomplete") == tmp_path / "res.incomplete.2"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res", "res.incomplete"]
+
+
+def test_monitor_single_sample_deflection_matches_batched_formula(scenario, rng):
+    from antenna_drake import kinematics as kin
+    from antenna_drake.closed_form import ClosedFormModel
+    from antenna_drake.control.diagram import bushing_deflections_from_state, build_closed_loop
+    from antenna_drake.control.health import HealthMonitor
+    from antenna_drake.control.trajectory import get_maneuver
+
+    cl = build_closed_loop(scenario, get_maneuver("paper"), ClosedFormModel(scenario))
+    mon = HealthMonitor(cl, HealthLimits(), scenario.legs.force_limit_n, 1e9)
+    ap = cl.plant
+    for X in kin.sample_workspace_poses(ap.geometry, 5, rng):
+        q = ap.assembled_positions(X) + rng.normal(size=ap.plant.num_positions()) * 1e-3
+        np.testing.assert_allclose(mon.bushing_deflections(q), bushing_deflections_from_state(ap, q),
+                                   rtol=0, atol=1e-15)
+        assert np.linalg.norm(mon.bushing_deflections(q), axis=1).max() > 1e-5  # the perturbation shows

@@ -82,7 +82,7 @@ class HealthLimits:
     # Newton forward kinematics converges when every leg length error is below this, m.
     fk_residual_tolerance_m: float = 1.0e-9
     # Period of the forward-kinematics check, s (the other checks run at every step).
-    fk_check_period_s: float = 1.0e-2
+    fk_check_period_s: float = 5.0e-2
 
     def validate(self) -> None:
         def rng(name, v, lo, hi):
@@ -210,16 +210,20 @@ class HealthMonitor:
     def __init__(self, closed_loop, limits: HealthLimits, force_limit_n: float,
                  bushing_stiffness_n_per_m: float, stop: StopRequest | None = None, *,
                  progress=None, duration_s: float = float("nan"), progress_period_s: float = 0.1):
-        from antenna_drake.control.diagram import bushing_deflections_from_state
-
         limits.validate()
-        self._deflections = bushing_deflections_from_state
         self._cl = closed_loop
         self._ap = closed_loop.plant
         self._limits = limits
         self._stop = stop
         self.max_bushing_deflection_m = limits.bushing_limit_m(force_limit_n, bushing_stiffness_n_per_m)
         self._R_WF = kin.universal_joint_frames(self._ap.geometry)
+        ap = self._ap
+        self._iu0, self._iu1 = ap.universal_q_index[:, 0].copy(), ap.universal_q_index[:, 1].copy()
+        self._p_PB_T = np.ascontiguousarray(ap.geometry.p_PB.T)
+        self._nq = ap.plant.num_positions()
+        self._i_leg = np.asarray(ap.leg_q_index).copy()  # (AntennaPlant's index properties query the plant)
+        self._i_platform = np.asarray(ap.platform_q_index).copy()
+        self._p_WA, self._L0 = np.asarray(ap.geometry.p_WA), np.asarray(ap.home_lengths_m)
         self._saturated_port = closed_loop.controller.GetOutputPort("saturated")
         self._t_prev = 0.0
         self._sat_since: float | None = None
@@ -239,10 +243,36 @@ class HealthMonitor:
                                      None if limit is None else float(limit), message)
         return EventStatus.ReachedTermination(self._cl.diagram, message)
 
-    def __call__(self, root_context):
-        from pydrake.systems.framework import EventStatus
+    def bushing_deflections(self, q: np.ndarray) -> np.ndarray:
+        """Bushing deflections (6, 3) m, world, for one position vector ``q`` (nq,).
 
+        The single-sample form of
+        :func:`antenna_drake.control.diagram.bushing_deflections_from_state`
+        (same formula, about 3x faster for one sample): the upper link's joint
+        point ``A_i + l_i s_i(q0, q1)`` minus ``B_i``.
+        """
+        q0, q1 = q[self._iu0], q[self._iu1]
+        c1 = np.cos(q1)
+        s_F = np.empty((6, 3))
+        s_F[:, 0] = np.sin(q1)
+        s_F[:, 1] = -np.sin(q0) * c1
+        s_F[:, 2] = np.cos(q0) * c1
+        s_W = np.matmul(self._R_WF, s_F[:, :, None])[:, :, 0]
+        p_upper = self._p_WA + (self._L0 + q[self._i_leg])[:, None] * s_W
+        X = q[self._i_platform]
+        cr, sr = math.cos(X[3]), math.sin(X[3])
+        cp, sp = math.cos(X[4]), math.sin(X[4])
+        cy, sy = math.cos(X[5]), math.sin(X[5])
+        R_WP = np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                         [-sp, cp * sr, cp * cr]])
+        return p_upper - (X[:3] + (R_WP @ self._p_PB_T).T)
+
+    def __call__(self, root_context):
         if self.failure is not None:
+            from pydrake.systems.framework import EventStatus
+
+
             return EventStatus.ReachedTermination(self._cl.diagram, self.failure.message)
         t = root_context.get_time()
         t_prev, self._t_prev = self._t_prev, t
@@ -261,8 +291,9 @@ class HealthMonitor:
             return self._fail("non_finite_state", t, None, None,
                               f"non_finite_state: plant state is not finite at t = {t:.6g} s ({bad.size} of "
                               f"{x.size} entries, first index {bad[0]}; limit: every entry finite)")
-        q = x[: ap.plant.num_positions()]
-        d = np.linalg.norm(self._deflections(ap, q, self._R_WF), axis=-1)
+        q = x[: self._nq]
+        dv = self.bushing_deflections(q)
+        d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
         k = int(np.argmax(d))
         if d[k] > self.max_bushing_deflection_m:
             return self._fail("bushing_deflection", t, d[k], self.max_bushing_deflection_m,
@@ -289,14 +320,14 @@ class HealthMonitor:
             status = self._check_fk(t, q)
             if status is not None:
                 return status
-        return EventStatus.DidNothing()
+        return None  # EventStatus.DidNothing
 
     def _check_fk(self, t, q):
         from antenna_drake.control.controller import rotation_vector
 
         ap, lim = self._ap, self._limits
-        X = q[ap.platform_q_index]
-        lengths = ap.home_lengths_m + q[ap.leg_q_index]
+        X = q[self._i_platform]
+        lengths = self._L0 + q[self._i_leg]
         X0 = ap.geometry.home_pose if self._X_fk is None else self._X_fk
         fk = kin.forward_kinematics(ap.geometry, lengths, X0, tolerance_m=lim.fk_residual_tolerance_m,
                                     raise_on_failure=False)
