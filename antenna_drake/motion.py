@@ -77,36 +77,11 @@ class SwingProfile:
         k = AXES[self.motion]
         X = np.tile(np.asarray(home_pose, float), (n, 1))
         X[:, 3 + k] += th
-        rpy_d = np.zeros((n, 3))
-        rpy_dd = np.zeros((n, 3))
-        rpy_d[:, k] = thd
-        rpy_dd[:, k] = thdd
-        return X, *rpy_motion_to_twist(X, rpy_d, rpy_dd)
-
-
-def rpy_motion_to_twist(X: np.ndarray, rpy_d: np.ndarray, rpy_dd: np.ndarray,
-                        xyz_d: np.ndarray | None = None, xyz_dd: np.ndarray | None = None):
-    """Twist V and its derivative Vdot (N, 6) from roll-pitch-yaw rates and accelerations.
-
-    ``w = E(rpy) rpy_d`` and ``alpha = E rpy_dd + Edot rpy_d`` (Eq. 22 convention).
-    """
-    X = np.atleast_2d(X)
-    n = X.shape[0]
-    xyz_d = np.zeros((n, 3)) if xyz_d is None else xyz_d
-    xyz_dd = np.zeros((n, 3)) if xyz_dd is None else xyz_dd
-    E = kin.angular_velocity_matrix(X[:, 3:])
-    b, g = X[:, 4], X[:, 5]
-    bd, gd = rpy_d[:, 1], rpy_d[:, 2]
-    cb, sb, cg, sg = np.cos(b), np.sin(b), np.cos(g), np.sin(g)
-    Ed = np.zeros((n, 3, 3))
-    Ed[:, 0, 0] = -sb * cg * bd - cb * sg * gd
-    Ed[:, 1, 0] = -sb * sg * bd + cb * cg * gd
-    Ed[:, 2, 0] = -cb * bd
-    Ed[:, 0, 1] = -cg * gd
-    Ed[:, 1, 1] = -sg * gd
-    w = np.einsum("nij,nj->ni", E, rpy_d)
-    al = np.einsum("nij,nj->ni", E, rpy_dd) + np.einsum("nij,nj->ni", Ed, rpy_d)
-    return np.concatenate([xyz_d, w], 1), np.concatenate([xyz_dd, al], 1)
+        Xd = np.zeros((n, 6))
+        Xdd = np.zeros((n, 6))
+        Xd[:, 3 + k] = thd
+        Xdd[:, 3 + k] = thdd
+        return X, *kin.pose_rates_to_twist_and_acceleration(X, Xd, Xdd)
 
 
 def with_load(scenario: Scenario, load_kg: float) -> Scenario:

@@ -8,7 +8,8 @@ import pytest
 from antenna_drake import kinematics as kin
 from antenna_drake.cli import main
 from antenna_drake.closed_form import ClosedFormModel
-from antenna_drake.motion import SwingProfile, force_study, rpy_motion_to_twist, table2_study, with_load
+from antenna_drake.kinematics import pose_rates_to_twist_and_acceleration
+from antenna_drake.motion import SwingProfile, force_study, table2_study, with_load
 from antenna_drake.scenario import load_scenario
 
 
@@ -47,9 +48,13 @@ def test_general_rpy_rates_to_acceleration():
     def X(t):
         return np.c_[np.zeros((t.size, 3)), rpy(t)]
 
-    V, A = rpy_motion_to_twist(X(t), rpyd(t), rpydd(t))
-    Vp, _ = rpy_motion_to_twist(X(t + h), rpyd(t + h), rpydd(t + h))
-    Vm, _ = rpy_motion_to_twist(X(t - h), rpyd(t - h), rpydd(t - h))
+    def twist(t):
+        z = np.zeros((t.size, 3))
+        return pose_rates_to_twist_and_acceleration(X(t), np.c_[z, rpyd(t)], np.c_[z, rpydd(t)])
+
+    V, A = twist(t)
+    Vp, _ = twist(t + h)
+    Vm, _ = twist(t - h)
     np.testing.assert_allclose(A, (Vp - Vm) / (2 * h), atol=1e-7)
 
 

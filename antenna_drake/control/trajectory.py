@@ -101,35 +101,9 @@ def quintic_profile(t: np.ndarray, duration_s: float) -> tuple[np.ndarray, np.nd
     return s, sd, sdd
 
 
-def angular_velocity_matrix_rate(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
-    """Time derivative of :func:`kinematics.angular_velocity_matrix`, (..., 3, 3)."""
-    rpy = np.asarray(rpy, float)
-    rd = np.asarray(rpy_rate, float)
-    b, g = rpy[..., 1], rpy[..., 2]
-    bd, gd = rd[..., 1], rd[..., 2]
-    cb, sb, cg, sg = np.cos(b), np.sin(b), np.cos(g), np.sin(g)
-    Ed = np.zeros(rpy.shape[:-1] + (3, 3))
-    Ed[..., 0, 0] = -sb * cg * bd - cb * sg * gd
-    Ed[..., 1, 0] = -sb * sg * bd + cb * cg * gd
-    Ed[..., 2, 0] = -cb * bd
-    Ed[..., 0, 1] = -cg * gd
-    Ed[..., 1, 1] = -sg * gd
-    return Ed
-
-
-def pose_rates_to_twist_and_acceleration(
-    X: np.ndarray, Xdot: np.ndarray, Xddot: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Twist V and its derivative Vdot from pose-coordinate rates. All shapes (..., 6).
-
-    ``V = [xyz_dot, E rpy_dot]``, ``Vdot = [xyz_ddot, E rpy_ddot + Edot rpy_dot]``.
-    """
-    X, Xdot, Xddot = (np.asarray(a, float) for a in (X, Xdot, Xddot))
-    E = kin.angular_velocity_matrix(X[..., 3:])
-    Ed = angular_velocity_matrix_rate(X[..., 3:], Xdot[..., 3:])
-    V = kin.rpy_rates_to_twist(X, Xdot)
-    alpha = np.einsum("...ij,...j->...i", E, Xddot[..., 3:]) + np.einsum("...ij,...j->...i", Ed, Xdot[..., 3:])
-    return V, np.concatenate([Xddot[..., :3], alpha], axis=-1)
+# Kept here for callers of the control package; the kinematics module owns them.
+angular_velocity_matrix_rate = kin.angular_velocity_matrix_rate
+pose_rates_to_twist_and_acceleration = kin.pose_rates_to_twist_and_acceleration
 
 
 def evaluate_maneuver(
