@@ -220,6 +220,13 @@ def calibrate(
     x0 = np.array(x0)
     lb = np.log([parameters[n][0] for n in names])
     ub = np.log([parameters[n][1] for n in names])
+    try:
+        set_parameters(scenario, dict(zip(names, np.exp(x0))))
+    except ScenarioError as e:
+        raise CalibrationError(
+            f"parameters {names} at their start values {np.round(np.exp(x0), 6).tolist()} give an invalid "
+            f"scenario ({e}); fit the missing components too (e.g. payload_transverse_inertia_kg_m2 with "
+            f"payload_izz_kg_m2) or start from a scenario that has them") from None
     cache: dict = {}
 
     def freqs(x):

@@ -374,5 +374,4 @@ def run(opt: ReproduceOptions) -> dict:
         atomic_write_json(tmp / "summary.json", summary)
         summary["files"].append("summary.json")
     summary["output_dir"] = str(out)
-    _progress(f"wrote {len(summary['files'])} files to {out} in {summary['wall_time_s']:.1f} s")
     return summary

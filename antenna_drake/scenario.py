@@ -236,6 +236,7 @@ def load_scenario(name_or_path: "str | Path | None" = None, *, _seen: tuple = ()
     if key in _seen:
         raise ScenarioError(f"base_scenario: cycle through {path}")
     text = path.read_text()
+    _parse_checked(text, f"scenario file {path}")
     try:
         first = yaml_load_typed(schema=Scenario, data=text)
         scenario = first
@@ -254,6 +255,7 @@ def scenario_from_yaml_string(text: str, defaults: Scenario | None = None) -> Sc
     """Load a scenario from a YAML string (optionally over ``defaults``) and validate it."""
     from pydrake.common.yaml import yaml_load_typed
 
+    _parse_checked(text, "scenario YAML")
     try:
         kwargs = {} if defaults is None else {"defaults": defaults}
         scenario = yaml_load_typed(schema=Scenario, data=text, **kwargs)
@@ -261,6 +263,45 @@ def scenario_from_yaml_string(text: str, defaults: Scenario | None = None) -> Sc
         raise ScenarioError(f"scenario YAML: {_explain_yaml_error(e)}") from None
     validate_scenario(scenario)
     return scenario
+
+
+def _check_keys(data, schema, path: str = "") -> None:
+    """Reject unknown keys with their full path and the nearest known key (before Drake parses)."""
+    import difflib
+    import typing
+
+    if not isinstance(data, dict) or not dataclasses.is_dataclass(schema):
+        return
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dataclasses.fields(schema)]
+    for key, value in data.items():
+        where = f"{path}{key}"
+        if key not in names:
+            close = difflib.get_close_matches(str(key), names, n=1)
+            hint = f"; did you mean '{path}{close[0]}'?" if close else ""
+            section = f"section '{path[:-1]}'" if path else "the top level"
+            raise ScenarioError(
+                f"unknown key '{where}'{hint} (unknown keys are rejected; {section} accepts: {', '.join(names)})")
+        if dataclasses.is_dataclass(hints.get(key)):
+            _check_keys(value, hints[key], f"{where}.")
+
+
+def _parse_checked(text: str, source: str):
+    """YAML syntax and key check; returns nothing, raises ScenarioError naming the problem."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{source}: malformed YAML: {' '.join(str(e).split())}") from None
+    if data is None:
+        return
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario must be a YAML mapping of keys to values; got {type(data).__name__}")
+    try:
+        _check_keys(data, Scenario)
+    except ScenarioError as e:
+        raise ScenarioError(f"{source}: {e}") from None
 
 
 def _resolve_relative(name: str, including_file: Path) -> str:

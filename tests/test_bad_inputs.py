@@ -42,10 +42,11 @@ YAML_CASES = [
     ("layout: {base_joints_m: [[0, 0, 0], [0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]}", r"base joints \(A_i\): joints 1 and 2 are 0 m apart; joints must be at least 0\.001 m apart"),
     ("layout: {platform_joints_m: [[0, 0, 0], [0.1, 0.1, 0], [0.2, 0.2, 0], [0.3, 0.3, 0], [0.4, 0.4, 0], [0.5, 0.5, 0]]}", r"platform joints \(B_i\): the six joints are collinear"),
     ("layout: {base_joints_m: [[1, 0, 0], [0, 1, 0]]}", r"layout\.base_joints_m must be empty or 6 rows of \[x, y, z\] m"),
-    ("legs: {stiffnes_n_per_m: 2.0e7}", r"\['stiffnes_n_per_m'\] were unknown to the schema \(unknown keys are rejected"),
-    ("colour: red", r"\['colour'\] were unknown to the schema"),
+    ("legs: {stiffnes_n_per_m: 2.0e7}", r"unknown key 'legs\.stiffnes_n_per_m'; did you mean 'legs\.stiffness_n_per_m'\? \(unknown keys are rejected; section 'legs' accepts: stiffness_n_per_m, "),
+    ("colour: red", r"unknown key 'colour' \(unknown keys are rejected; the top level accepts: name, "),
+    ("- 1.0", r"a scenario must be a YAML mapping of keys to values; got list"),
     ("legs: {stiffness_n_per_m: stiff}", r"wrong type: could not convert string to float: 'stiff'"),
-    ("legs: [stiffness_n_per_m: 1", r"scenario YAML: .*Error"),
+    ("legs: [stiffness_n_per_m: 1", r"scenario YAML: malformed YAML: while parsing a flow sequence .* line 1, column 7"),
 ]
 
 
@@ -158,3 +159,19 @@ def test_bad_api_input(call, message):
 
 def test_corpus_size():
     assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) >= 40
+
+
+def test_calibrate_cli_reports_a_bad_fit_with_status_3(tmp_path, capsys):
+    """Matching one member of the lateral pair to a higher target cannot fit: exit 3, no --out file."""
+    out = tmp_path / "cal.yaml"
+    code = main(["calibrate", "--target-hz", "12.4,22.5,31.4", "--param", "payload_mass_kg=100:20000",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3 and "the fit misses the targets by up to" in err and not out.exists()
+
+
+def test_calibrate_cli_names_an_invalid_start(capsys):
+    code = main(["calibrate", "--target-hz", "12.4", "--param", "payload_mass_kg=100:20000",
+                 "--param", "payload_izz_kg_m2=1:1000"])
+    err = capsys.readouterr().err
+    assert code == 2 and "payload.inertia_kg_m2" in err and "fit the missing components too" in err

@@ -36,15 +36,22 @@ def _load_commands():
     return [importlib.import_module(f"antenna_drake.cli.{m}") for m in COMMAND_MODULES]
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line on stderr (``PROG: error: ...``), exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def make_parser() -> argparse.ArgumentParser:
     from antenna_drake import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="antenna-drake",
         description="Model, analyse and control a 6-UPS Stewart-platform antenna mount (Drake).",
     )
     parser.add_argument("--version", action="version", version=f"antenna-drake {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for mod in _load_commands():
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)

@@ -26,6 +26,9 @@ def add_arguments(parser):
                         help="pitch of the measurement pose, deg (default 0)")
     parser.add_argument("--uncertainty", type=finite_float("--uncertainty", 0, 1, lo_open=True, hi_open=True),
                         default=0.005, help="relative 1-sigma uncertainty of each measured frequency (default 0.005)")
+    parser.add_argument("--max-error-rel", type=finite_float("--max-error-rel", 0, 1, lo_open=True), default=0.01,
+                        help="largest acceptable relative frequency error of the fit (default 0.01); a worse fit "
+                             "exits with status 3 and writes no --out file")
     parser.add_argument("--out", metavar="FILE.yaml", help="write the calibrated scenario here")
     parser.add_argument("--force", action="store_true", help="overwrite --out")
     add_json_argument(parser)
@@ -76,7 +79,8 @@ def run(args) -> CommandResult:
     scenario = load_scenario_arg(args)
     res = calibrate(scenario, targets, params, frequency_uncertainty_rel=args.uncertainty,
                     frequency_model=default_frequency_model((args.roll_deg, args.pitch_deg, 0.0), len(targets)))
-    if args.out:
+    fit_ok = res.max_relative_error <= args.max_error_rel
+    if args.out and fit_ok:
         s = res.scenario
         import dataclasses
 
@@ -84,7 +88,8 @@ def run(args) -> CommandResult:
                                 description=f"{scenario.name} calibrated to {targets} Hz ({', '.join(params)} fitted)")
         atomic_write_text(Path(args.out), "# Written by antenna-drake calibrate\n" + scenario_to_yaml(s))
     d = res.summary()
-    d["output_path"] = args.out
+    d["output_path"] = args.out if fit_ok else None
+    d["fit_within_max_error"] = fit_ok
     lines = ["parameter                          initial        fitted   identifiable  rel. std"]
     for j, n in enumerate(res.parameter_names):
         lines.append(f"{n:32s} {res.initial[n]:12.6g} {res.fitted[n]:12.6g}   {str(res.identifiable[n]):12s}"
@@ -93,6 +98,15 @@ def run(args) -> CommandResult:
     for i, (t, f) in enumerate(zip(res.target_hz, res.fitted_hz)):
         lines.append(f"{i + 1:4d}  {t:11.4f}  {f:11.4f}  {100 * (f - t) / t:+9.4f}")
     lines.append(f"singular values of d ln f / d ln p: {np.array2string(res.singular_values, precision=4)}")
+    if not fit_ok:
+        import sys
+
+        msg = (f"the fit misses the targets by up to {100 * res.max_relative_error:.3g} % (> --max-error-rel "
+               f"{100 * args.max_error_rel:g} %); targets are matched to the lowest modes in order, so list "
+               f"repeated modes (e.g. both members of a lateral pair) and choose parameters that move them")
+        print(f"antenna-drake calibrate: {msg}", file=sys.stderr)
+        lines.append(f"NOT CONVERGED: {msg}" + ("; no --out file written" if args.out else ""))
+        return CommandResult(d, "\n".join(lines), exit_code=3)
     if args.out:
         lines.append(f"wrote {args.out}")
     return CommandResult(d, "\n".join(lines))

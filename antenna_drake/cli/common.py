@@ -16,11 +16,12 @@ class UsageError(ValueError):
 
 def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
+    from antenna_drake.calibration import CalibrationError
     from antenna_drake.io import OutputExistsError
     from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
     from antenna_drake.scenario import ScenarioError
 
-    return (ScenarioError, WorkspaceError, ForwardKinematicsError, OutputExistsError)
+    return (ScenarioError, WorkspaceError, ForwardKinematicsError, OutputExistsError, CalibrationError)
 
 
 @dataclasses.dataclass
