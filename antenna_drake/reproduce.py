@@ -193,7 +193,7 @@ def study_control(opt: ReproduceOptions) -> Section:
                      sm["real_time_factor"]])
     table = Table(
         "tracking_error",
-        "Tracking error of the paper maneuver (2 s, pitch/azimuth/yaw), max over the run",
+        "Tracking error of the paper maneuver (2 s, roll 5 / pitch 10 / yaw (azimuth) 10 deg), max over the run",
         ["scenario", "case", "roll (deg)", "pitch (deg)", "yaw (deg)", "position (mm)", "max force (N)", "saturated",
          "paper bound (deg)", "real-time factor"],
         rows,
@@ -267,8 +267,9 @@ def study_modal(opt: ReproduceOptions) -> Section:
                        "which does not scale with the leg stiffness. The paper's ratio is 1.2249.", digits=6)
     home = an.analyse(pose_from_angles(an, 0.0), method="linearize")
     roll = an.analyse(pose_from_angles(an, 20.0), method="linearize")
-    figs = {"mode_shapes_initial": plot_mode_shapes(home, s.geometry().characteristic_length_m),
-            "mode_shapes_roll20": plot_mode_shapes(roll, s.geometry().characteristic_length_m)}
+    r_m = s.geometry().characteristic_length_m
+    figs = {"mode_shapes_initial": plot_mode_shapes(home, r_m, "paper_calibrated, K1, initial position"),
+            "mode_shapes_roll20": plot_mode_shapes(roll, r_m, "paper_calibrated, K1, roll 20 deg")}
     text = (f"Lowest closure (bushing) mode {home.lowest_closure_mode_hz:.0f} Hz, {home.separation_ratio:.0f} times "
             f"the highest mechanism mode. The near-degenerate first pair at the initial position "
             f"({home.frequencies_hz[0]:.3f} / {home.frequencies_hz[1]:.3f} Hz) splits at roll 20 deg "

@@ -77,7 +77,8 @@ def plot_frf(rows, position: str = "initial"):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
-    for r in [r for r in rows if r["position"] == position]:
+    sel = [r for r in rows if r["position"] == position]
+    for r in sel:
         frf = r["frf"]
         for i, ax in enumerate(axes):
             line, = ax.semilogy(frf.frequencies_hz, frf.amplitude_mm[i], label=r["stiffness"])
@@ -87,14 +88,18 @@ def plot_frf(rows, position: str = "initial"):
         ax.set_title(f"force and response along {d}")
         ax.set_xlabel("frequency (Hz)")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("displacement amplitude (mm)")
+    for ax in axes:
+        ax.set_ylabel("displacement amplitude (mm)")
     axes[0].legend()
-    fig.suptitle(f"Harmonic response, {position} (exact peaks marked)")
+    f0 = sel[0]["frf"] if sel else None
+    load = (f"{f0.amplitude_n:g} N at the platform centre, damping ratio {f0.damping_ratio:g} ({f0.damping})"
+            if f0 is not None else "")
+    fig.suptitle(f"Harmonic response, {position}: {load} (exact peaks marked)")
     fig.tight_layout()
     return fig
 
 
-def plot_mode_shapes(result, length_m: float):
+def plot_mode_shapes(result, length_m: float, title: str = ""):
     """Bar chart of each mechanism mode's platform motion (rotations scaled by length_m)."""
     import matplotlib.pyplot as plt
 
@@ -107,5 +112,9 @@ def plot_mode_shapes(result, length_m: float):
         ax.set_title(f"{result.frequencies_hz[j]:.2f} Hz\n{result.labels[j]}", fontsize=9)
         ax.tick_params(axis="x", labelsize=7)
         ax.axhline(0, color="k", lw=0.5)
+    np.atleast_1d(axes)[0].set_ylabel("normalised platform motion (1)")
+    fig.suptitle((title + ": " if title else "") + f"mode shapes at C; x, y, z translations and rotations "
+                 f"r*rx, r*ry, r*rz (rad times r = {length_m:.3g} m, the platform joint radius), unit norm",
+                 fontsize=9)
     fig.tight_layout()
     return fig
