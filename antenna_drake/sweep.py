@@ -665,6 +665,7 @@ class ChunkResult:
     csv_rows: str  # CSV text without header
     status_counts: dict
     compute_time_s: float
+    group_builds: int = 0  # scenario groups (plants) this chunk had to build on its worker
 
 
 def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]:
@@ -704,6 +705,7 @@ def _group_context(scenario: Scenario, key: str) -> GroupContext:
 def run_chunk(task: ChunkTask) -> ChunkResult:
     """Evaluate one chunk (runs on a worker). Never raises for a bad sample."""
     t0 = time.perf_counter()
+    builds0 = GROUP_BUILDS["count"]
     names = list(task.names)
     n = task.rows.shape[0]
     cols = result_columns(names, task.metrics)
@@ -753,7 +755,8 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
         w.writerow([_fmt(int(task.sample_index[i])), *[_fmt(x) for x in task.rows[i]], status[i], reason[i],
                     *[_fmt(values[c][i]) for c in metric_cols]])
     counts = {s: int(np.sum(status == s)) for s in ("ok", "infeasible", "invalid", "error")}
-    return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0)
+    return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0,
+                       GROUP_BUILDS["count"] - builds0)
 
 
 def _fingerprint(scenario: Scenario, names: Sequence[str], metrics: Sequence[Metric]) -> str:
@@ -872,6 +875,25 @@ def _single_threaded_children():
                 os.environ[k] = v
 
 
+def _affinity_order(tasks: list, workers: int) -> list:
+    """Submission order (for dask) that helps each of ``workers`` workers stay on its own part of the table.
+
+    The table is cut into ``workers`` contiguous segments and the tasks are
+    interleaved segment by segment (s0[0], s1[0], s0[1], s1[1], ...). Workers
+    take tasks from one shared FIFO queue, so the load still balances itself,
+    but worker k mostly gets segment k and so builds mostly the scenarios of
+    that segment (a plant per scenario and worker). Results do not depend on
+    the order: chunk ids and the merge follow the table.
+    """
+    if workers <= 1 or len(tasks) <= workers:
+        return list(tasks)
+    segments = _segments(tasks, workers)
+    out = []
+    for i in range(max(len(seg) for seg in segments)):
+        out.extend(seg[i] for seg in segments if i < len(seg))
+    return out
+
+
 def _ignore_sigint():
     """Worker processes leave Ctrl-C to the parent, which stops handing out chunks and keeps the finished ones."""
     import signal
@@ -879,22 +901,52 @@ def _ignore_sigint():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def _segments(tasks: list, workers: int) -> list:
+    bounds = np.linspace(0, len(tasks), workers + 1).round().astype(int)
+    return [list(tasks[a:b]) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
 def _local_executor_results(tasks, workers):
-    """Yield ChunkResults from a spawn-based process pool as they finish."""
+    """Yield ChunkResults from ``workers`` spawned processes as they finish.
+
+    Worker k starts on the k-th contiguous segment of the table, so it
+    builds only the scenarios of its segment (a plant per scenario and
+    worker); a worker whose segment is done takes chunks from the far end of
+    the longest remaining one. Two chunks are in flight per worker.
+    """
     import multiprocessing as mp
+    from collections import deque
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+    segments = [deque(seg) for seg in _segments(tasks, workers)]
     with _single_threaded_children():
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                 initializer=_ignore_sigint)
+        pools = [ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+                 for _ in range(workers)]
+    inflight = {}
+
+    def feed(k: int) -> None:
+        if segments[k]:
+            task = segments[k].popleft()
+        else:
+            donor = max(range(workers), key=lambda j: len(segments[j]))
+            if not segments[donor]:
+                return
+            task = segments[donor].pop()
+        inflight[pools[k].submit(run_chunk, task)] = k
+
     try:
-        pending = {ex.submit(run_chunk, t) for t in tasks}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+        for _ in range(2):
+            for k in range(workers):
+                feed(k)
+        while inflight:
+            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
             for f in done:
+                k = inflight.pop(f)
+                feed(k)
                 yield f.result()
     finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+        for pool in pools:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _dask_results(tasks, scheduler):
@@ -903,8 +955,10 @@ def _dask_results(tasks, scheduler):
     own = not hasattr(scheduler, "submit")
     client = Client(scheduler, timeout="15s") if own else scheduler
     try:
-        futures = [client.submit(run_chunk, t, key=f"antenna-drake-sweep-{t.chunk_id}", pure=False)
-                   for t in tasks]
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        futures = [client.submit(run_chunk, t, key=f"antenna-drake-sweep-{t.chunk_id}", pure=False,
+                                 priority=-k)
+                   for k, t in enumerate(_affinity_order(tasks, n_workers))]
         try:
             for f in as_completed(futures):
                 yield f.result()

@@ -37,12 +37,14 @@ METRICS = ["static_forces", "dynamic_forces", "modal"]
 def _run(spec, scenario, **kw) -> tuple[float, object]:
     from antenna_drake import sweep as sw
 
-    compute = []
+    compute, builds = [], []
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         res = sw.run_sweep(spec, scenario, Path(d) / "out.csv", metrics=METRICS, progress=False,
-                           on_chunk_done=lambda r: compute.append(r.compute_time_s), **kw)
+                           on_chunk_done=lambda r: (compute.append(r.compute_time_s),
+                                                     builds.append(r.group_builds)), **kw)
         res.compute_time_s = sum(compute)  # summed over chunks and workers
+        res.group_builds = sum(builds)
         return time.perf_counter() - t0, res
 
 
@@ -84,7 +86,7 @@ def measure() -> list[dict]:
         return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
     # 1 and 2 workers alternate, so a change of the background load hits both alike.
-    t1s, t2s, c1s, c2s, loads = [], [], [], [], []
+    t1s, t2s, c1s, c2s, loads, builds = [], [], [], [], [], {}
     for _ in range(REPEATS):
         for workers, ts, cs in ((1, t1s, c1s), (2, t2s, c2s)):
             sw._GROUP_CACHE.clear()
@@ -93,15 +95,17 @@ def measure() -> list[dict]:
             t, r = _run(big, scenario, workers=workers)
             cs.append(cpu_s() - c0)
             ts.append(t)
+            builds[workers] = r.group_builds
     t1, t2 = statistics.median(t1s), statistics.median(t2s)
     c1, c2 = statistics.median(c1s), statistics.median(c2s)
     eff = t1 / (2 * t2)
     rows.append(dict(benchmark=f"sweep {n} samples, 1 worker (in-process)", value=n / t1, unit="samples/s",
-                     detail=f"{t1:.2f} s (runs {', '.join(f'{x:.2f}' for x in t1s)}); CPU {c1:.2f} s",
+                     detail=f"{t1:.2f} s (runs {', '.join(f'{x:.2f}' for x in t1s)}); CPU {c1:.2f} s; "
+                            f"{builds[1]} scenario builds",
                      target="", ok=None))
     rows.append(dict(benchmark=f"sweep {n} samples, 2 local processes", value=n / t2, unit="samples/s",
                      detail=f"{t2:.2f} s (runs {', '.join(f'{x:.2f}' for x in t2s)}), spawn start-up included; "
-                            f"CPU {c2:.2f} s", target="", ok=None))
+                            f"CPU {c2:.2f} s; {builds[2]} scenario builds", target="", ok=None))
     rows.append(dict(benchmark="scaling efficiency, 2 local processes", value=100 * eff, unit="%",
                      detail=f"wall t1 / (2 t2); load during runs {min(loads):.2f}-{max(loads):.2f}",
                      target=">= 80 %", ok=eff >= 0.8))
