@@ -11,14 +11,15 @@ def plot_leg_forces(result, ax=None):
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 3.5))
-    for i in range(6):
-        ax.plot(result.t_s, result.tau_n[:, i] / 1e3, label=f"leg {i + 1}")
+    styles = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1))]
+    for i in range(6):  # distinct dashes: legs that are mirror images of each other carry equal forces
+        ax.plot(result.t_s, result.tau_n[:, i] / 1e3, ls=styles[i], lw=1.6, label=f"leg {i + 1}")
     p = result.profile
     ax.set_xlabel("time (s)")
     ax.set_ylabel("actuator force (kN)")
     ax.set_title(f"{p.motion} {p.amplitude_deg:g} deg, T = {p.period_s:g} s, load {result.load_kg / 1e3:g} t")
     ax.grid(True, alpha=0.3)
-    ax.legend(ncol=3, fontsize=8)
+    ax.legend(ncol=6, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), frameon=False)
     return ax
 
 
