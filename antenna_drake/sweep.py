@@ -907,12 +907,15 @@ def _segments(tasks: list, workers: int) -> list:
 
 
 def _local_executor_results(tasks, workers):
-    """Yield ChunkResults from ``workers`` spawned processes as they finish.
+    """Yield ChunkResults from this process and ``workers - 1`` spawned processes as they finish.
 
-    Worker k starts on the k-th contiguous segment of the table, so it
-    builds only the scenarios of its segment (a plant per scenario and
-    worker); a worker whose segment is done takes chunks from the far end of
-    the longest remaining one. Two chunks are in flight per worker.
+    This process is worker 0: it has its imports loaded already and would
+    otherwise sit idle while it waits, so it evaluates chunks too, between
+    handing out work and collecting results. Worker k starts on the k-th
+    contiguous segment of the table, so it builds only the scenarios of its
+    segment (a plant per scenario and worker); a worker whose segment is done
+    takes chunks from the far end of the longest remaining one. Two chunks are
+    in flight per spawned worker.
     """
     import multiprocessing as mp
     from collections import deque
@@ -920,32 +923,45 @@ def _local_executor_results(tasks, workers):
 
     segments = [deque(seg) for seg in _segments(tasks, workers)]
     with _single_threaded_children():
-        pools = [ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
-                 for _ in range(workers)]
+        pools = {k: ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"), initializer=_ignore_sigint)
+                 for k in range(1, workers)}
     inflight = {}
 
-    def feed(k: int) -> None:
+    def take(k: int, steal: bool = True):
         if segments[k]:
-            task = segments[k].popleft()
-        else:
-            donor = max(range(workers), key=lambda j: len(segments[j]))
-            if not segments[donor]:
-                return
-            task = segments[donor].pop()
-        inflight[pools[k].submit(run_chunk, task)] = k
+            return segments[k].popleft()
+        if not steal:
+            return None
+        donor = max(range(workers), key=lambda j: len(segments[j]))
+        return segments[donor].pop() if segments[donor] else None
+
+    def feed(k: int, steal: bool = True) -> None:
+        task = take(k, steal)
+        if task is not None:
+            inflight[pools[k].submit(run_chunk, task)] = k
+
+    def collect(block: bool):
+        done, _ = wait(list(inflight), timeout=None if block else 0, return_when=FIRST_COMPLETED)
+        for f in done:
+            k = inflight.pop(f)
+            feed(k)
+            yield f.result()
 
     try:
-        for _ in range(2):
-            for k in range(workers):
-                feed(k)
-        while inflight:
-            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
-            for f in done:
-                k = inflight.pop(f)
-                feed(k)
-                yield f.result()
+        for _ in range(2):  # the second chunk in flight only from the worker's own segment
+            for k in pools:
+                feed(k, steal=False)
+        while True:
+            yield from collect(block=False)
+            task = take(0)
+            if task is not None:
+                yield run_chunk(task)
+            elif inflight:
+                yield from collect(block=True)
+            else:
+                break
     finally:
-        for pool in pools:
+        for pool in pools.values():
             pool.shutdown(wait=True, cancel_futures=True)
 
 

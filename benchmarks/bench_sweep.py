@@ -113,9 +113,11 @@ def measure() -> list[dict]:
                      detail="CPU time 1 worker / CPU time 2 workers (extra work of going parallel; "
                             "upper bound of the wall efficiency on an idle machine)", target="", ok=None))
 
-    ts, _, _ = _median(lambda: _run(sw.make_spec(["roll_deg=0:0:1", "pitch_deg=0:1:2"]), scenario, workers=2))
+    ts, _, _ = _median(lambda: _run(sw.make_spec(["roll_deg=0:0:1", "pitch_deg=0:1:2"]), scenario, workers=2,
+                                    chunk_size=1))
     rows.append(dict(benchmark="local process start-up (spawn, imports, plant build)", value=ts, unit="s",
-                     detail="a 2-sample sweep on 2 fresh processes, end to end", target="", ok=None))
+                     detail="2 samples in 2 chunks, --workers 2: this process takes one, a freshly spawned "
+                            "process the other; end to end", target="", ok=None))
 
     from distributed import LocalCluster
 
