@@ -22,6 +22,7 @@ Conventions
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -163,6 +164,16 @@ class Geometry:
         """Mean platform joint radius, used to make the Jacobian dimensionless."""
         return float(np.mean(np.linalg.norm(self.p_PB[:, :2], axis=1)))
 
+    @functools.cached_property
+    def home_unit_W(self) -> np.ndarray:
+        """Unit leg vectors at the home pose in world, (6, 3) (computed once)."""
+        return inverse_kinematics(self, self.home_pose).unit[0]
+
+    @functools.cached_property
+    def home_unit_P(self) -> np.ndarray:
+        """The same seen from the platform frame at the home pose, (6, 3)."""
+        return self.home_unit_W @ rpy_to_rotation(self.home_pose[3:])
+
 
 @dataclasses.dataclass
 class LegKinematics:
@@ -226,7 +237,7 @@ def jacobian(geometry: Geometry, X: np.ndarray, ik: LegKinematics | None = None)
     return J[0] if X.ndim == 1 else J
 
 
-def jacobian_condition(geometry: Geometry, X: np.ndarray) -> np.ndarray:
+def jacobian_condition(geometry: Geometry, X: np.ndarray, ik: LegKinematics | None = None) -> np.ndarray:
     """Condition number of the dimensionless Jacobian ``J diag(1,1,1,1/r,1/r,1/r)``.
 
     ``r`` is :attr:`Geometry.characteristic_length_m`, so translation and
@@ -234,7 +245,7 @@ def jacobian_condition(geometry: Geometry, X: np.ndarray) -> np.ndarray:
     1 m). Infinite at a singular pose. Shape (N,), or scalar for one pose.
     """
     X = np.asarray(X, float)
-    J = np.atleast_3d(jacobian(geometry, np.atleast_2d(X)))
+    J = np.atleast_3d(jacobian(geometry, np.atleast_2d(X), ik))
     scale = np.array([1, 1, 1] + [1.0 / geometry.characteristic_length_m] * 3)
     sv = np.linalg.svd(J * scale[None, None, :], compute_uv=False)
     with np.errstate(divide="ignore"):
@@ -244,7 +255,7 @@ def jacobian_condition(geometry: Geometry, X: np.ndarray) -> np.ndarray:
 
 def home_leg_directions(geometry: Geometry) -> np.ndarray:
     """Unit leg vectors at the home pose, (6, 3)."""
-    return inverse_kinematics(geometry, geometry.home_pose).unit[0]
+    return geometry.home_unit_W
 
 
 def universal_joint_frames(geometry: Geometry) -> np.ndarray:
@@ -277,14 +288,12 @@ def universal_joint_angles(geometry: Geometry, unit: np.ndarray) -> np.ndarray:
     return np.stack([q0, q1], axis=-1)
 
 
-def spherical_joint_angles(geometry: Geometry, X: np.ndarray) -> np.ndarray:
+def spherical_joint_angles(geometry: Geometry, X: np.ndarray, ik: LegKinematics | None = None) -> np.ndarray:
     """Angle (rad) between each leg and its home direction seen from the platform, (N, 6)."""
     X, _ = _as_batch(X)
-    ik = inverse_kinematics(geometry, X)
-    home = home_leg_directions(geometry)
+    ik = inverse_kinematics(geometry, X) if ik is None else ik
     s_P = np.einsum("nji,nkj->nki", ik.R_WP, ik.unit)  # leg direction in P
-    home_P = np.einsum("ji,kj->ki", rpy_to_rotation(geometry.home_pose[3:]), home)
-    return np.arccos(np.clip(np.einsum("nki,ki->nk", s_P, home_P), -1.0, 1.0))
+    return np.arccos(np.clip(np.einsum("nki,ki->nk", s_P, geometry.home_unit_P), -1.0, 1.0))
 
 
 class ForwardKinematicsError(RuntimeError):
@@ -356,15 +365,17 @@ def forward_kinematics(
 
 @dataclasses.dataclass
 class WorkspaceReport:
-    """Per-pose workspace check, each array of shape (N,)."""
+    """Per-pose workspace check, each array of shape (N,) unless noted."""
 
+    geometry: Geometry
     leg_lengths_m: np.ndarray  # (N, 6)
+    universal_deflection_rad: np.ndarray  # (N, 6)
+    spherical_deflection_rad: np.ndarray  # (N, 6)
     within_stroke: np.ndarray
     within_universal_limits: np.ndarray
     within_spherical_limits: np.ndarray
     jacobian_condition: np.ndarray
     non_singular: np.ndarray
-    reasons: list  # per pose, a list of human-readable violations
 
     @property
     def feasible(self) -> np.ndarray:
@@ -375,9 +386,31 @@ class WorkspaceReport:
             & self.non_singular
         )
 
+    def reasons(self, i: int) -> list[str]:
+        """Human-readable violations of pose ``i`` (empty when it is feasible)."""
+        g = self.geometry
+        lo, hi = g.leg_length_min_m, g.leg_length_max_m
+        lengths, u_dev, s_dev = self.leg_lengths_m[i], self.universal_deflection_rad[i], self.spherical_deflection_rad[i]
+        r = []
+        if not self.within_stroke[i]:
+            k = int(np.argmax(np.maximum(lo - lengths, lengths - hi)))
+            r.append(f"leg {k + 1} length {lengths[k]:.6g} m is outside the stroke [{lo:.6g}, {hi:.6g}] m")
+        if not self.within_universal_limits[i]:
+            k = int(np.argmax(u_dev))
+            r.append(f"universal joint {k + 1} deflection {np.degrees(u_dev[k]):.4g} deg exceeds "
+                     f"the limit {np.degrees(g.universal_angle_limit_rad):.4g} deg")
+        if not self.within_spherical_limits[i]:
+            k = int(np.argmax(s_dev))
+            r.append(f"spherical joint {k + 1} deflection {np.degrees(s_dev[k]):.4g} deg exceeds "
+                     f"the limit {np.degrees(g.spherical_angle_limit_rad):.4g} deg")
+        if not self.non_singular[i]:
+            r.append(f"Jacobian condition number {self.jacobian_condition[i]:.4g} exceeds the limit "
+                     f"{g.max_jacobian_condition:.4g} (near-singular pose)")
+        return r
+
     def describe(self, index: int = 0) -> str:
         """Why pose ``index`` is infeasible (empty string when it is feasible)."""
-        return "; ".join(self.reasons[index])
+        return "; ".join(self.reasons(index))
 
 
 def check_workspace(geometry: Geometry, X: np.ndarray) -> WorkspaceReport:
@@ -385,43 +418,14 @@ def check_workspace(geometry: Geometry, X: np.ndarray) -> WorkspaceReport:
     X, _ = _as_batch(X)
     ik = inverse_kinematics(geometry, X)
     lengths = ik.lengths
-    lo, hi = geometry.leg_length_min_m, geometry.leg_length_max_m
-    in_stroke = np.all((lengths >= lo) & (lengths <= hi), axis=1)
-    home = home_leg_directions(geometry)
-    u_dev = np.arccos(np.clip(np.einsum("nki,ki->nk", ik.unit, home), -1.0, 1.0))
+    in_stroke = np.all((lengths >= geometry.leg_length_min_m) & (lengths <= geometry.leg_length_max_m), axis=1)
+    u_dev = np.arccos(np.clip(np.einsum("nki,ki->nk", ik.unit, geometry.home_unit_W), -1.0, 1.0))
     in_u = np.all(u_dev <= geometry.universal_angle_limit_rad, axis=1)
-    s_dev = spherical_joint_angles(geometry, X)
+    s_dev = spherical_joint_angles(geometry, X, ik)
     in_s = np.all(s_dev <= geometry.spherical_angle_limit_rad, axis=1)
-    cond = np.atleast_1d(jacobian_condition(geometry, X))
-    ok_cond = cond <= geometry.max_jacobian_condition
-    reasons = []
-    for i in range(X.shape[0]):
-        r = []
-        if not in_stroke[i]:
-            k = int(np.argmax(np.maximum(lo - lengths[i], lengths[i] - hi)))
-            r.append(
-                f"leg {k + 1} length {lengths[i, k]:.6g} m is outside the stroke "
-                f"[{lo:.6g}, {hi:.6g}] m"
-            )
-        if not in_u[i]:
-            k = int(np.argmax(u_dev[i]))
-            r.append(
-                f"universal joint {k + 1} deflection {np.degrees(u_dev[i, k]):.4g} deg exceeds "
-                f"the limit {np.degrees(geometry.universal_angle_limit_rad):.4g} deg"
-            )
-        if not in_s[i]:
-            k = int(np.argmax(s_dev[i]))
-            r.append(
-                f"spherical joint {k + 1} deflection {np.degrees(s_dev[i, k]):.4g} deg exceeds "
-                f"the limit {np.degrees(geometry.spherical_angle_limit_rad):.4g} deg"
-            )
-        if not ok_cond[i]:
-            r.append(
-                f"Jacobian condition number {cond[i]:.4g} exceeds the limit "
-                f"{geometry.max_jacobian_condition:.4g} (near-singular pose)"
-            )
-        reasons.append(r)
-    return WorkspaceReport(lengths, in_stroke, in_u, in_s, cond, ok_cond, reasons)
+    cond = np.atleast_1d(jacobian_condition(geometry, X, ik))
+    return WorkspaceReport(geometry, lengths, u_dev, s_dev, in_stroke, in_u, in_s, cond,
+                           cond <= geometry.max_jacobian_condition)
 
 
 class WorkspaceError(ValueError):
