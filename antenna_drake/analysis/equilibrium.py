@@ -110,6 +110,10 @@ class PlantIndex:
         self.univ_q = ap.universal_q_index
         # Per leg, the v indices of its three joints (universal q0, q1, prismatic).
         self.leg_cols = np.column_stack([ap.universal_v_index, ap.leg_v_index])  # (6, 3)
+        # Row/column indices into G (18, nv): the 3x3 leg block and the 3x6 platform block of each bushing.
+        rows = np.arange(18).reshape(6, 3)
+        self.G_leg_index = (rows[:, :, None], self.leg_cols[:, None, :])
+        self.G_plat_index = (rows[:, :, None], np.asarray(self.plat_v)[None, None, :])
         # Universal-joint base frames (cached: they depend on the home pose only).
         self.R_WF = kin.universal_joint_frames(ap.geometry)
 
@@ -159,9 +163,8 @@ def closure_null_space(ap, context, index: PlantIndex | None = None, G: np.ndarr
     N = np.zeros((index.nv, 6))
     N[index.plat_v] = np.eye(6)
     # G restricted to the leg joints is block diagonal (bushing i sees leg i only).
-    Gi = G.reshape(6, 3, -1)
-    G_leg = np.take_along_axis(Gi, index.leg_cols[:, None, :], axis=2)  # (6, 3, 3)
-    G_plat = Gi[:, :, index.plat_v]  # (6, 3, 6)
+    G_leg = G[index.G_leg_index]  # (6, 3, 3)
+    G_plat = G[index.G_plat_index]  # (6, 3, 6)
     N[index.leg_cols.ravel()] = -np.linalg.solve(G_leg, G_plat).reshape(18, 6)
     return N
 
