@@ -94,3 +94,19 @@ def test_cli_bad_arguments_name_the_option(argv, msg, tmp_path, capsys):
     assert e.value.code == 2
     assert msg in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_meshcat_option_writes_self_contained_animation(tmp_path):
+    """--meshcat is optional and headless: it records the run and writes one HTML file."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "viz"
+    r = subprocess.run([sys.executable, "-m", "antenna_drake.cli", "simulate", "--maneuver", "hold", "--duration",
+                        "0.02", "--out", str(out), "--meshcat", "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    html = (out / "animation.html").read_text()
+    assert len(html) > 100_000 and "<html" in html.lower() and "meshcat" in html.lower()
+    assert summary["max_position_error_m"] < 1e-5

@@ -74,4 +74,6 @@ def run(args) -> CommandResult:
         lines.append("rigid-loop model: no closure modes")
     lines.append(f"equilibrium residual {r.equilibrium_residual_n:.2e} N; leg forces "
                  + ", ".join(f"{v:.1f}" for v in r.leg_forces_n) + " N")
+    lines.append("damping: the plant's physical damping (leg and bushing dampers); `antenna-drake frf` adds a "
+                 "structural damping ratio per mode (--damping-ratio, default 0.02)")
     return CommandResult(data, "\n".join(lines))
