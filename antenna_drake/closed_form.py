@@ -52,10 +52,14 @@ both axes (``n.s = cos q1``, ``u1.s = sin q1``), ``r_B = R_WP p_PB`` and
 
    so ``J^T tau + [F_d; n_d] = Q(X, V, Vdot)`` with ``Q`` the platform's inertial
    wrench minus its weight wrench minus ``sum_i [b_i; r_B,i x b_i]``. This is
-   Eq. 16, ``M(X) Vdot + h(X, V) = J^T tau + wrench``. The paper's Eqs. 13/14
-   (``J^T F_pi (J^T M_pi J)``) should read: the legs contribute
-   ``J_i^T M_i J_i`` style terms through ``Q``; here they enter exactly through
-   ``b_i``, which is affine in ``Vdot``.
+   Eq. 16, ``M(X) Vdot + h(X, V) = J^T tau + wrench``. The paper's Eq. 13
+   carries a stray factor: with the leg's intermediate coordinates
+   ``x_i`` and ``xdot_i = J_i Xdot`` it should read
+   ``J_i^T F_pi = (J_i^T M_pi J_i) Xddot + (J_i^T M_pi Jdot_i + J_i^T C_pi J_i) Xdot + J_i^T G_pi``,
+   and Eq. 14 accordingly ``M_i = J_i^T M_pi J_i`` (not ``J^T F_pi (J^T M_pi J)``),
+   ``C_i = J_i^T M_pi Jdot_i + J_i^T C_pi J_i``, ``G_i = J_i^T G_pi``. Here the legs
+   enter exactly through ``b_i``, which is affine in ``Vdot``; summed with the
+   platform terms they give the same M, C Xdot and G.
 5. ``Q`` is affine in ``Vdot``; :meth:`ClosedFormModel.task_space_terms` obtains
    ``h = Q(X, V, 0)`` and ``M[:, j] = Q(X, V, e_j) - h`` from one batched call of
    the same code with seven accelerations per pose (exact up to rounding).
