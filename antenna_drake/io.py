@@ -164,14 +164,3 @@ def staged_output_dir(path: str | Path, force: bool = False):
     except BaseException:
         shutil.rmtree(stage.path, ignore_errors=True)
         raise
-
-
-def prepare_output_dir(path: str | Path, force: bool = False) -> Path:
-    """Create ``path`` if needed; refuse a non-empty folder unless ``force``.
-
-    Raises :class:`OutputExistsError` before anything is written, so a failed
-    or refused run never touches earlier results.
-    """
-    path = check_output_dir(path, force)
-    path.mkdir(parents=True, exist_ok=True)
-    return path

@@ -110,11 +110,35 @@ def _soft_bushing():
 
 
 def _near_singular_pose():
-    """Roll 20 deg raises cond(J) from 2.66 (home) to 3.198; with a limit of 3 it counts as near-singular."""
+    """Roll 20 deg raises cond(J) above home's; with a limit of 3 the pose counts as near-singular."""
     from antenna_drake import kinematics as kin
 
     g = dataclasses.replace(load_scenario("paper_k1").geometry(), max_jacobian_condition=3.0)
     kin.require_in_workspace(g, kin.pose_from_rpy_deg(20, 0, 0, g.home_pose))
+
+
+def _independent_condition_roll20() -> str:
+    """cond of the dimensionless Jacobian from finite differences of leg lengths (not kinematics.jacobian)."""
+    from scipy.spatial.transform import Rotation
+
+    from antenna_drake import kinematics as kin
+
+    g = load_scenario("paper_k1").geometry()
+    X = kin.pose_from_rpy_deg(20, 0, 0, g.home_pose)
+    R0 = Rotation.from_euler("xyz", X[3:]).as_matrix()  # Rz Ry Rx, Eq. 22
+
+    def lengths(dp, dtheta):
+        R = Rotation.from_rotvec(dtheta).as_matrix() @ R0
+        return np.linalg.norm(X[:3] + dp + g.p_PB @ R.T - g.p_WA, axis=1)
+
+    h, r = 1e-7, np.mean(np.linalg.norm(g.p_PB[:, :2], axis=1))
+    J = np.zeros((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = h
+        J[:, j] = (lengths(e[:3], e[3:]) - lengths(-e[:3], -e[3:])) / (2 * h)
+    sv = np.linalg.svd(J * np.r_[1, 1, 1, [1 / r] * 3], compute_uv=False)
+    return f"{sv[0] / sv[-1]:.4g}".replace(".", r"\.")
 
 
 def _open_loop_times(t):
@@ -141,7 +165,8 @@ def _frf_bad_range():
 
 API_CASES = [
     (_soft_bushing, r"bushing\.force_stiffness_n_per_m = 1e\+07 N/m is too soft: the lowest closure mode .* at least 20 is required"),
-    (_near_singular_pose, r"Jacobian condition number 3\.198 exceeds the limit 3 \(near-singular pose\)"),
+    (_near_singular_pose, "Jacobian condition number " + _independent_condition_roll20()
+     + r" exceeds the limit 3 \(near-singular pose\)"),
     (lambda: _open_loop_times([]), r"t_s must hold at least 2 sample times"),
     (lambda: _open_loop_times([0.0, 0.2, 0.1]), r"t_s must be strictly increasing \(sample 2: 0\.1 s after 0\.2 s\)"),
     (_calibrate_empty, r"target_hz = \[\] must be a non-empty list of finite frequencies > 0 Hz"),

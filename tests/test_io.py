@@ -32,14 +32,15 @@ def test_failed_write_keeps_old_content(tmp_path, monkeypatch):
     assert [x.name for x in tmp_path.iterdir()] == ["a.txt"]  # temporary file removed
 
 
-def test_prepare_output_dir(tmp_path):
+def test_check_output_dir(tmp_path):
     d = tmp_path / "out"
-    assert io.prepare_output_dir(d) == d and d.is_dir()
+    assert io.check_output_dir(d) == d and not d.exists()  # refuses or accepts without touching anything
+    d.mkdir()
     (d / "x").write_text("1")
     with pytest.raises(io.OutputExistsError, match="not empty.*--force"):
-        io.prepare_output_dir(d)
-    assert io.prepare_output_dir(d, force=True) == d
+        io.check_output_dir(d)
+    assert io.check_output_dir(d, force=True) == d
     f = tmp_path / "file"
     f.write_text("")
     with pytest.raises(io.OutputExistsError, match="not a folder"):
-        io.prepare_output_dir(f, force=True)
+        io.check_output_dir(f, force=True)

@@ -101,11 +101,6 @@ def quintic_profile(t: np.ndarray, duration_s: float) -> tuple[np.ndarray, np.nd
     return s, sd, sdd
 
 
-# Kept here for callers of the control package; the kinematics module owns them.
-angular_velocity_matrix_rate = kin.angular_velocity_matrix_rate
-pose_rates_to_twist_and_acceleration = kin.pose_rates_to_twist_and_acceleration
-
-
 def evaluate_maneuver(
     maneuver: Maneuver, home_pose: np.ndarray, t: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,7 +123,7 @@ def evaluate_maneuver(
     s, sd, sdd = quintic_profile(np.atleast_1d(t_arr), maneuver.move_duration_s)
     d = maneuver.delta
     X = np.asarray(home_pose, float)[None] + s[:, None] * d
-    V, Vdot = pose_rates_to_twist_and_acceleration(X, sd[:, None] * d, sdd[:, None] * d)
+    V, Vdot = kin.pose_rates_to_twist_and_acceleration(X, sd[:, None] * d, sdd[:, None] * d)
     if t_arr.ndim == 0:
         return X[0], V[0], Vdot[0]
     return X, V, Vdot
