@@ -1,166 +1,160 @@
-"""Safe file output: atomic writes and output folders that are never clobbered."""
+"""Safe file output: atomic writes and strict JSON; output folders and locks re-exported.
+
+Files
+    :func:`atomic_write_bytes` writes through ``.NAME.<pid>-<hex>.tmp`` beside
+    the file and renames it into place: a reader sees the old file or the new
+    one, never half of one. Files get mode 0666 minus the umask.
+
+Strict JSON
+    :func:`to_json` writes ``null`` for every NaN or infinity (never the bare
+    ``NaN``/``Infinity`` tokens strict parsers reject) and records why under
+    ``null_reasons`` of a top-level object.
+
+Output folders and locks
+    :func:`staged_output_dir`, :func:`check_output_dir`, :class:`OutputLock`
+    and the rest of :mod:`antenna_drake.output_folders` (ownership marker,
+    one lock per output, leftovers of killed runs) are available from here
+    too, so ``antenna_drake.io.staged_output_dir`` stays the one mechanism
+    every command uses.
+"""
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
+import math
 import os
-import shutil
-import signal
-import tempfile
-import threading
 from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.signals import signals_held  # noqa: F401 - part of this module's API
+
 
 class OutputExistsError(FileExistsError):
-    """An output folder already holds files and ``force`` was not given."""
+    """An output path that must not or cannot be written; refused before any work (exit status 2)."""
+
+
+class OutputBusyError(OutputExistsError):
+    """Another antenna-drake run holds the lock of the output."""
+
+
+class OutputWriteError(OSError):
+    """Writing an output failed part-way (a full disk, an I/O error); nothing was put in place.
+
+    ``str()`` is the one-line message; ``errno`` is the error of the failed write.
+    """
+
+    def __init__(self, message: str, errno_: int | None = None):
+        super().__init__(message)
+        self.errno = errno_
+
+
+# ----------------------------------------------------------------------
+# Files
+# ----------------------------------------------------------------------
+def _tmp_name(path: Path, suffix: str) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}-{os.urandom(4).hex()}{suffix}")
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = _tmp_name(path, ".tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        if os.path.exists(tmp):
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
     return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+# ----------------------------------------------------------------------
+# Strict JSON
+# ----------------------------------------------------------------------
+def finite_data(obj, reasons: dict[str, str] | None = None) -> tuple[object, dict[str, str]]:
+    """(``obj`` as plain JSON data with every non-finite number replaced by None, {key path: reason}).
+
+    numpy arrays and scalars become lists and Python numbers, tuples lists,
+    paths strings. ``reasons`` gives the reason of known key paths (``key``,
+    ``key.sub``, ``key[i]``; the reason of a key covers its elements); others
+    get "not a finite number (nan)". A None already there is listed when
+    ``reasons`` names its path.
+    """
+    reasons = reasons or {}
+    found: dict[str, str] = {}
+
+    def clean(v, where: str, top: str):
+        if isinstance(v, np.ndarray):
+            v = v.tolist()
+        elif isinstance(v, np.generic):
+            v = v.item()
+        elif isinstance(v, Path):
+            return str(v)
+        if isinstance(v, dict):
+            return {k: clean(x, f"{where}.{k}" if where else str(k), top or str(k)) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x, f"{where}[{i}]", top) for i, x in enumerate(v)]
+        if isinstance(v, float) and not math.isfinite(v):
+            found[where] = reasons.get(where) or reasons.get(top) or f"not a finite number ({v})"
+            return None
+        if v is None and where in reasons:
+            found[where] = reasons[where]
+        return v
+
+    return clean(obj, "", ""), found
+
+
 def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    if isinstance(o, Path):
-        return str(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def to_json(obj, indent: int | None = 2) -> str:
-    """JSON text of ``obj`` with numpy arrays and scalars converted."""
-    return json.dumps(obj, default=_json_default, indent=indent, allow_nan=True)
+def to_json(obj, indent: int | None = 2, reasons: dict[str, str] | None = None) -> str:
+    """Strict JSON text of ``obj``: numpy converted, NaN/inf as ``null`` with ``null_reasons``.
+
+    When a top-level object had a number replaced, its ``null_reasons``
+    (created if absent) maps each key path to the reason.
+
+    Examples
+    --------
+    >>> print(to_json({"peak_hz": float("nan"), "modes": [1.5, float("inf")]}, indent=None))
+    {"peak_hz": null, "modes": [1.5, null], "null_reasons": {"peak_hz": "not a finite number (nan)", "modes[1]": "not a finite number (inf)"}}
+    """
+    data, found = finite_data(obj, reasons)
+    if found and isinstance(data, dict):
+        old = data.get("null_reasons")
+        if old is None or isinstance(old, dict):
+            data["null_reasons"] = {**(old or {}), **found}
+    return json.dumps(data, default=_json_default, indent=indent, allow_nan=False)
 
 
 def atomic_write_json(path: str | Path, obj) -> Path:
     return atomic_write_text(path, to_json(obj) + "\n")
 
 
-def check_output_dir(path: str | Path, force: bool = False) -> Path:
-    """Refuse ``path`` as an output folder (:class:`OutputExistsError`) without touching anything.
-
-    A path that exists and is not a folder is always refused; a non-empty
-    folder is refused unless ``force``.
-    """
-    path = Path(path)
-    if path.exists() and not path.is_dir():
-        raise OutputExistsError(f"--out {path}: exists and is not a folder")
-    if not force and dir_has_content(path):
-        raise OutputExistsError(
-            f"--out {path}: folder is not empty; choose another folder or pass --force to overwrite"
-        )
-    return path
+# ----------------------------------------------------------------------
+# Staged output folders
+# ----------------------------------------------------------------------
+#: Names of :mod:`antenna_drake.output_folders` available as ``antenna_drake.io.NAME``.
+_FOLDER_NAMES = {"MARKER", "MARKER_FORMAT", "MIN_FREE_BYTES", "OutputLock", "StagedOutput", "check_output_dir",
+                 "check_output_parent", "dir_has_content", "foreign_entries", "free_sibling", "lock_path",
+                 "make_parents", "remove_empty_folders", "remove_leftovers", "staged_output_dir"}
 
 
-def dir_has_content(path: str | Path) -> bool:
-    """True when ``path`` is a folder holding at least one entry."""
-    path = Path(path)
-    return path.is_dir() and any(path.iterdir())
+def __getattr__(name: str):
+    if name in _FOLDER_NAMES:
+        from antenna_drake import output_folders
 
-
-def free_sibling(path: str | Path, suffix: str) -> Path:
-    """The first of ``<path><suffix>``, ``<path><suffix>.2``, ... that does not exist."""
-    path = Path(path)
-    cand, k = path.with_name(path.name + suffix), 2
-    while cand.exists():
-        cand, k = path.with_name(f"{path.name}{suffix}.{k}"), k + 1
-    return cand
-
-
-@dataclasses.dataclass
-class StagedOutput:
-    """The folder to write into (``path``) and where it is put at the end (``target``)."""
-
-    path: Path  # hidden staging folder beside the target
-    target: Path  # destination; may be changed inside the ``with`` block
-
-
-def _replace_dir(src: Path, dst: Path) -> None:
-    """Put folder ``src`` at ``dst``; an existing ``dst`` is removed only after ``src`` is in place.
-
-    SIGINT/SIGTERM are held back (main thread) between the renames, so an
-    interruption never leaves ``dst`` missing.
-    """
-    sigs = {signal.SIGINT, signal.SIGTERM}
-    block = threading.current_thread() is threading.main_thread() and hasattr(signal, "pthread_sigmask")
-    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, sigs) if block else set()
-    try:
-        if dst.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{dst.name}.old.", dir=dst.parent))
-            old.rmdir()
-            dst.rename(old)
-            src.rename(dst)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            src.rename(dst)
-    finally:
-        if block:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
-
-
-@contextlib.contextmanager
-def staged_output_dir(path: str | Path, force: bool = False):
-    """Write a whole output folder elsewhere and put it in place only when done.
-
-    Refuses ``path`` first (:func:`check_output_dir`, before any work). Yields a
-    :class:`StagedOutput` whose ``path`` is a fresh hidden folder
-    ``.<name>.XXXX.staging`` beside ``path``. When the block ends normally the
-    staged folder replaces ``stage.target`` (``path`` unless changed; an old
-    folder there is removed only after the new one is in place). When the
-    block raises (including KeyboardInterrupt), the staged folder is deleted
-    and ``path`` is untouched. A process killed by SIGKILL may leave the hidden
-    staging folder behind, never a half-written ``path``.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> with staged_output_dir(d / "run") as stage:
-    ...     _ = atomic_write_text(stage.path / "a.txt", "done")
-    >>> (d / "run" / "a.txt").read_text()
-    'done'
-    """
-    path = check_output_dir(path, force)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    stage = StagedOutput(Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".staging", dir=path.parent)), path)
-    try:
-        yield stage
-    except BaseException:
-        shutil.rmtree(stage.path, ignore_errors=True)
-        raise
-    try:
-        _replace_dir(stage.path, Path(stage.target))
-    except BaseException:
-        shutil.rmtree(stage.path, ignore_errors=True)
-        raise
+        return getattr(output_folders, name)
+    raise AttributeError(f"module 'antenna_drake.io' has no attribute '{name}'")

@@ -267,6 +267,22 @@ def _add_model(parser: Parser, scenario: Scenario, series_elastic: bool):
     return model, url
 
 
+def _require_elements(plant, model, scenario, series_elastic: bool, source: str) -> None:
+    """The bodies, joints and bushings the project addresses by name, or a ScenarioError naming the model file."""
+    n = kin.NUM_LEGS
+    bodies = ["platform"] + [f"{b}_{i + 1}" for i in range(n) for b in ("lower_link", "upper_link")]
+    joints = [f"{j}_{i + 1}" for i in range(n) for j in ("universal", "leg")]
+    if series_elastic:
+        joints += [f"actuator_{i + 1}" for i in range(n)]
+    missing = [f"body {b}" for b in bodies if not plant.HasBodyNamed(b, model)]
+    missing += [f"joint {j}" for j in joints if not plant.HasJointNamed(j, model)]
+    if missing:
+        raise ScenarioError(f"model.sdf_url = '{scenario.model.sdf_url}' ({source}): the model lacks "
+                            f"{', '.join(missing[:4])}{' ...' if len(missing) > 4 else ''}; an antenna-drake model "
+                            f"has the bodies and joints of antenna-drake export-sdf (give model.sdf_url: '' to "
+                            f"generate it from the scenario)")
+
+
 def build_plant(
     scenario: Scenario,
     builder: DiagramBuilder | None = None,
@@ -300,6 +316,7 @@ def build_plant(
         plant, scene_graph = MultibodyPlant(time_step), None
     parser = configure_parser(Parser(plant))
     model, source = _add_model(parser, scenario, series_elastic)
+    _require_elements(plant, model, scenario, series_elastic, source)
 
     platform = plant.GetBodyByName("platform", model)
     X0 = geometry.home_pose

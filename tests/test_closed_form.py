@@ -166,18 +166,20 @@ def test_static_weight_sharing():
     m_top = s.platform.mass_kg + s.payload.mass_kg
     X = s.geometry().home_pose
     zero = np.zeros(6)
+    # links of 1e-6 kg, the lightest body the validation accepts: the 12 links weigh 1.2e-4 N, about
+    # 1e-9 of the platform's weight, so the comparisons below hold to 1e-8.
     light = dataclasses.replace(
         s,
-        lower_link=dataclasses.replace(s.lower_link, mass_kg=1e-9, inertia_kg_m2=[1e-12, 1e-12, 1e-12, 0, 0, 0]),
-        upper_link=dataclasses.replace(s.upper_link, mass_kg=1e-9, inertia_kg_m2=[1e-12, 1e-12, 1e-12, 0, 0, 0]),
+        lower_link=dataclasses.replace(s.lower_link, mass_kg=1e-6, inertia_kg_m2=[1e-12, 1e-12, 1e-12, 0, 0, 0]),
+        upper_link=dataclasses.replace(s.upper_link, mass_kg=1e-6, inertia_kg_m2=[1e-12, 1e-12, 1e-12, 0, 0, 0]),
     )
     cf0 = ClosedFormModel(light)
     tau0 = cf0.actuator_forces(X, zero, zero)
     r = cf0.p_PoPcm_P  # at home R = I
     w = np.r_[0, 0, m_top * g, np.cross(r, [0, 0, m_top * g])]
-    np.testing.assert_allclose(tau0, np.linalg.solve(cf0.jacobian_transpose(X), w), rtol=1e-9)
+    np.testing.assert_allclose(tau0, np.linalg.solve(cf0.jacobian_transpose(X), w), rtol=1e-8)
     s_unit = kin.inverse_kinematics(s.geometry(), X).unit[0]
-    assert np.sum(tau0 * s_unit[:, 2]) == pytest.approx(m_top * g, rel=1e-9)
+    assert np.sum(tau0 * s_unit[:, 2]) == pytest.approx(m_top * g, rel=1e-8)
 
     cf = ClosedFormModel(s)
     rx = cf.leg_reactions(X, zero, zero)

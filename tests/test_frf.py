@@ -383,7 +383,7 @@ def test_cli_out_refusals(tmp_path, capsys, command):
     (["frf", "--direction", "x", "--num-frequencies", "many"], "--num-frequencies must be a number; got 'many'"),
     (["frf", "--direction", "x", "--amplitude-n", "1e300"], "--amplitude-n = 1e300 is outside the allowed range (0, 1e+09]"),
     (["frf", "--direction", "x", "--f-min-hz", "2e6"], "--f-min-hz 2e+06 must be < the default --f-max-hz"),
-    (["modal", "--leg-stiffness", "1e300"], "--leg-stiffness = 1e300 is outside the allowed range (0, 1e+15]"),
+    (["modal", "--leg-stiffness", "1e300"], "--leg-stiffness = 1e300 is outside the allowed range [1, 1e+15]"),
     (["modal", "--pitch-deg", "90"], "--pitch-deg = 90 is outside the allowed range (-90, 90)"),
 ])
 def test_cli_numeric_options_bounded(capsys, argv, message):

@@ -11,7 +11,9 @@ from antenna_drake.paper import reproduce
 def test_kinematics_study_writes_tables_figures_report(tmp_path):
     out = tmp_path / "res"
     summary = reproduce.run(reproduce.ReproduceOptions(out=out, short=True, only=("kinematics",)))
-    files = {p.name for p in out.iterdir()}
+    from antenna_drake import io
+
+    files = {p.name for p in out.iterdir() if p.name != io.MARKER}
     assert {"report.md", "summary.json", "fig05_motion_forms.png", "kinematics_leg_lengths.csv",
             "kinematics_leg_lengths.md"} <= files
     assert set(summary["files"]) == files

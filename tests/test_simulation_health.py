@@ -232,11 +232,17 @@ def test_cli_force_replaces_the_folder_as_a_whole(tmp_path, capsys):
     from antenna_drake.cli import main
 
     out = tmp_path / "run"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
+    assert main(["simulate", "--scenario", "paper_calibrated", "--duration", "0.02", "--out", str(out)]) == 0
+    first = (out / "closed_loop.csv").read_text()
     assert main(["simulate", "--scenario", "paper_calibrated", "--duration", "0.01", "--out", str(out), "--force"]) == 0
-    assert not (out / "stale.txt").exists() and (out / "summary.json").exists()
+    assert (out / "closed_loop.csv").read_text() != first and (out / "summary.json").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging folder left
+    # a folder antenna-drake did not write is never replaced, even with --force
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("old")
+    assert main(["simulate", "--scenario", "paper_calibrated", "--duration", "0.01", "--out", str(mine), "--force"]) == 2
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"] and (mine / "notes.txt").read_text() == "old"
 
 
 def test_killed_run_keeps_previous_results_and_saves_marked_partial_log(tmp_path, capsys):

@@ -185,9 +185,10 @@ class HarmonicModel:
         if self.damping == "modal":
             wi = self._w
             den = wi[None, :] ** 2 - w[:, None] ** 2 + 2j * self.zeta * wi[None, :] * w[:, None]
+        else:
+            den = 1j * w[:, None] - self._lam[None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):  # an undamped resonance hit exactly: infinite
             return np.einsum("in,fn,nj->fij", self._L, 1.0 / den, self._R)
-        den = 1j * w[:, None] - self._lam[None, :]
-        return np.einsum("in,fn,nj->fij", self._L, 1.0 / den, self._R)
 
     def _inv_den(self, f_hz: np.ndarray) -> np.ndarray:
         w = 2 * np.pi * f_hz.reshape(-1, 1)
@@ -196,20 +197,23 @@ class HarmonicModel:
             den = (wi**2)[None, :] - w**2 + (2j * self.zeta * wi)[None, :] * w
         else:
             den = 1j * w - self._lam[None, :]
-        return 1.0 / den
+        with np.errstate(divide="ignore", invalid="ignore"):  # an undamped resonance hit exactly: infinite
+            return 1.0 / den
 
     def collocated_receptance_m_per_n(self, frequencies_hz) -> np.ndarray:
         """H_dd (complex, m/N) for d = x, y, z at once: (n_f, 3), the diagonal of :meth:`receptance`."""
         f = np.asarray(frequencies_hz, float).ravel()
         if self._LR is None:
             self._LR = np.ascontiguousarray((self._L * self._R.T).T, dtype=complex)  # (n_modes, 3)
-        return self._inv_den(f) @ self._LR
+        with np.errstate(invalid="ignore", over="ignore"):  # inf (an undamped resonance) times a zero share
+            return self._inv_den(f) @ self._LR
 
     def amplitude_m_per_n(self, frequencies_hz, direction: int) -> np.ndarray:
         """|H_dd| (m/N) for direction index d; frequencies of any shape (Hz), same shape out."""
         f = np.asarray(frequencies_hz, float)
         LR = np.ascontiguousarray(self._L[direction] * self._R[:, direction], dtype=complex)
-        return np.abs(self._inv_den(f) @ LR).reshape(f.shape)
+        with np.errstate(invalid="ignore", over="ignore"):
+            return np.abs(self._inv_den(f) @ LR).reshape(f.shape)
 
     def collocated_amplitudes_m_per_n(self, frequencies_hz) -> np.ndarray:
         """|H_dd| (m/N) for d = x, y, z at once: (n_f, 3)."""

@@ -52,8 +52,8 @@ def parse_targets(text: str) -> list[float]:
         vals = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise UsageError(f"--target-hz {text}: must be comma-separated numbers (Hz)") from None
-    if not vals or any(not math.isfinite(v) or v <= 0 for v in vals):
-        raise UsageError(f"--target-hz {text}: every frequency must be a finite number > 0 Hz")
+    if not vals or any(not math.isfinite(v) or not 0 < v <= 1e6 for v in vals):
+        raise UsageError(f"--target-hz {text}: every frequency must be a number in the allowed range (0, 1e6] Hz")
     return vals
 
 
@@ -81,13 +81,20 @@ def parse_params(items: list[str]) -> dict[str, tuple[float, float]]:
 
 
 def _check_outputs(args) -> None:
+    """Refuse, before the fit, an --out that cannot be written or that antenna-drake calibrate did not write.
+
+    A folder, FIFO, device or symbolic link is never replaced; with --force only a scenario or covariance
+    file this command wrote (recognised by its first line) is.
+    """
     from antenna_drake.calibration import covariance_path
+    from antenna_drake.cli.outputs import claim_output_file
 
     if not args.out:
         return
-    for p in (Path(args.out), covariance_path(args.out)):
-        if p.exists() and not args.force:
-            raise UsageError(f"--out {args.out}: {p} exists; pass --force to overwrite")
+    claim_output_file(args.out, force=args.force, suffixes=(".yaml", ".yml"),
+                      marker="# Calibrated by antenna_drake" if args.paper else "# Written by antenna-drake calibrate")
+    claim_output_file(str(covariance_path(args.out)), force=args.force, suffixes=(".yaml",),
+                      marker="# Written by antenna-drake calibrate")
 
 
 def _write_outputs(args, res, scenario, targets, params) -> str | None:

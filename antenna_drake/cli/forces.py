@@ -25,9 +25,9 @@ def add_arguments(parser):
     parser.add_argument("--amplitude-deg", type=finite_float("--amplitude-deg", 0.0, 60.0),
                         default=motion.DEFAULT_AMPLITUDE_DEG, metavar="A",
                         help=f"swing amplitude in deg, [0, 60] (default {motion.DEFAULT_AMPLITUDE_DEG:g})")
-    parser.add_argument("--period-s", type=finite_float("--period-s", 0.0, 1e4, lo_open=True),
+    parser.add_argument("--period-s", type=finite_float("--period-s", 0.01, 1e4),
                         default=motion.DEFAULT_PERIOD_S, metavar="T",
-                        help=f"swing period in s, (0, 1e4] (default {motion.DEFAULT_PERIOD_S:g}); "
+                        help=f"swing period in s, [0.01, 1e4] (default {motion.DEFAULT_PERIOD_S:g}); "
                              "theta(t) = A sin(2 pi t / T) over one period")
     parser.add_argument("--load-kg", type=finite_float("--load-kg", 0.0, 1e6), default=None, metavar="M",
                         help="REPLACES the scenario's payload mass, kg, [0, 1e6] (default: the payload as it is): a "

@@ -29,7 +29,7 @@ from antenna_drake.cli.common import (
 from antenna_drake.cli.modal import add_pose_arguments, analyse_from_args
 from antenna_drake.cli.outputs import (
     add_output_file_arguments,
-    check_output_file,
+    claim_output_file,
     csv_text,
     strict_json,
     write_output_file,
@@ -85,7 +85,7 @@ def run(args) -> CommandResult:
     if args.f_max_hz is not None and not args.f_min_hz < args.f_max_hz:
         raise UsageError(f"--f-min-hz {args.f_min_hz:g} must be < --f-max-hz {args.f_max_hz:g} "
                          f"(the frequency range must be non-empty)")
-    out = None if args.out is None else check_output_file(args.out, force=args.force, suffixes=(".csv",),
+    out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
     an, m = analyse_from_args(args)
     f_max = default_f_max_hz(m) if args.f_max_hz is None else args.f_max_hz

@@ -57,10 +57,10 @@ def run(args) -> CommandResult:
     from antenna_drake import kinematics as kin
     from antenna_drake.analysis import linear_model as lm
     from antenna_drake.cli.common import load_scenario_arg
-    from antenna_drake.cli.outputs import check_output_file
+    from antenna_drake.cli.outputs import claim_output_file
     from antenna_drake.config.controllers import default_controller_config
 
-    out = check_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
+    out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
     if out.exists():
         _check_replaceable(out)
     if args.closed_loop and args.actuators == "locked":

@@ -31,7 +31,7 @@ def run(args) -> CommandResult:
         raise UsageError(f"--only {unknown[0]}: unknown study; allowed: {', '.join(every)}")
     if not 1 <= args.workers <= 64:
         raise UsageError(f"--workers = {args.workers} is outside the allowed range [1, 64]")
-    opt = reproduce.ReproduceOptions(out=Path(args.out), force=args.force, short=args.short, only=tuple(args.only),
+    opt = reproduce.ReproduceOptions(out=Path(args.out), force=args.force, short=args.short, only=tuple(dict.fromkeys(args.only)),
                                      workers=args.workers)
     summary = reproduce.run(opt)
     text = "\n".join([f"wrote {len(summary['files'])} files to {summary['output_dir']} "

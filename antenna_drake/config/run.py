@@ -176,10 +176,14 @@ class RunConfig(SimulationConfig):
             raise ConfigError("scenario must be a shipped scenario name or a YAML path")
         if self.custom_maneuver is None:
             v.choice(self.maneuver, "maneuver", list(MANEUVERS))
+            move_s = MANEUVERS[self.maneuver].move_duration_s
         else:
-            self.custom_maneuver.to_maneuver()
+            move_s = self.custom_maneuver.to_maneuver().move_duration_s
         v.in_range(self.model_scale, "model_scale", 0.1, 10.0)
         v.boolean(self.plots, "plots")
+        from antenna_drake.config.plausibility import check_run
+
+        check_run(self, move_s)  # the run logs at least one sample and not more than memory holds
 
 
 _TAGS = {"controller": controller_config_class_by_tag}

@@ -567,6 +567,9 @@ def validate_scenario(s: Scenario) -> None:
             s.controller.validate()
         except ConfigError as e:
             raise E(str(e)) from None
+    from antenna_drake.config.plausibility import check_scenario
+
+    check_scenario(s)  # plausibility: a real mechanism (masses, inertias, stiffness order), not only ranges
     geometry = _geometry_unchecked(s)
     rep = kin.check_workspace(geometry, geometry.home_pose)
     if not rep.feasible[0]:

@@ -75,7 +75,7 @@ def run(opt: ReproduceOptions) -> dict:
     summary: dict[str, Any] = {"studies": {}, "files": []}
     # Refuses a non-empty folder before any work; writes into a hidden sibling folder that replaces
     # ``out`` only when everything is written (removed again if a study fails or the run is interrupted).
-    with staged_output_dir(out, opt.force) as stage:
+    with staged_output_dir(out, opt.force, command="reproduce") as stage:
         tmp = stage.path
         sections = []
         for k, name in enumerate(names):
