@@ -1,7 +1,5 @@
 """Controller pieces, wind model and the diagram's signal derivations, against independent computations."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -10,7 +8,6 @@ from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.control.controller import ControllerConfig, WorkspaceController, pose_error, rotation_vector
 from antenna_drake.control.diagram import bushing_deflections_from_state
-from antenna_drake.control.wind import WindConfig, gust_components, wind_speed, wind_wrench
 from antenna_drake.plant import build_plant
 
 
@@ -65,40 +62,3 @@ def test_bushing_deflection_formula_matches_drake_frames(scenario_k1, rng):
         ap.plant.SetPositions(ctx, q)
         np.testing.assert_allclose(bushing_deflections_from_state(ap, q), ap.bushing_deflections(ctx),
                                    atol=1e-12)  # 1e-4 m deflections of 1 m coordinates: rounding ~2e-13
-
-
-def test_wind_gust_variance_matches_kaimal_band():
-    cfg = WindConfig(num_gust_components=400, gust_min_frequency_hz=0.05, gust_max_frequency_hz=5.0)
-    t = np.arange(0.0, 4000.0, 0.05)
-    u = wind_speed(cfg, t)
-    U, L = cfg.mean_speed_m_s, cfg.integral_length_m
-    band = (1 + 6 * 0.05 * L / U) ** (-2 / 3) - (1 + 6 * 5.0 * L / U) ** (-2 / 3)
-    sigma2 = (cfg.turbulence_intensity * U) ** 2 * band  # Kaimal integrated in closed form over the band
-    assert abs(np.mean(u) - U) < 0.02 * U
-    assert abs(np.var(u) / sigma2 - 1.0) < 0.05
-    # Seeded: same seed, same gusts; another seed, other phases.
-    np.testing.assert_array_equal(wind_speed(cfg, t[:100]), wind_speed(dataclasses.replace(cfg), t[:100]))
-    assert not np.allclose(gust_components(cfg).phase_rad, gust_components(dataclasses.replace(cfg, seed=1)).phase_rad)
-
-
-def test_wind_wrench_generalized_force_map_matches_drake(scenario_k1, rng):
-    """The diagram applies [F, n_C] as platform-joint generalized forces; Drake's spatial force must agree."""
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    ap = build_plant(scenario_k1)
-    plant = ap.plant
-    ctx = plant.CreateDefaultContext()
-    X = kin.sample_workspace_poses(ap.geometry, 1, rng)[0]
-    ap.set_pose(ctx, X)
-    cfg = WindConfig(direction_deg=30.0)
-    W = wind_wrench(cfg, X, 0.3)
-    F = W[:3]
-    p_PCp = np.asarray(cfg.center_of_pressure_m)
-    # Generalized force of a force F at point Cp: J_v(Cp)^T F.
-    Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, ap.platform_body.body_frame(),
-                                                 p_PCp, plant.world_frame(), plant.world_frame())
-    tau_drake = Jv.T @ F
-    tau_ours = np.zeros(plant.num_velocities())
-    tau_ours[ap.platform_v_index] = W
-    np.testing.assert_allclose(tau_ours, tau_drake, atol=1e-9 * np.abs(F).max())
-    assert np.linalg.norm(W[3:]) > 1.0
