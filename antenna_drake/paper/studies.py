@@ -164,61 +164,10 @@ def study_calibration(opt: ReproduceOptions) -> Section:
 
 
 def study_control(opt: ReproduceOptions) -> Section:
-    """Paper Sec. 5, Figs. 11-12: workspace inverse-dynamics control of the pointing maneuver."""
-    import dataclasses as dc
+    """Paper Sec. 5, Figs. 11-12: the closed loop (:func:`antenna_drake.paper.control_study.study_control`)."""
+    from antenna_drake.paper.control_study import study_control as run
 
-    from antenna_drake.closed_form import ClosedFormModel
-    from antenna_drake.config.controllers import WorkspaceControllerConfig
-    from antenna_drake.control.simulate import SimulationConfig, scaled_model_scenario, simulate_closed_loop
-    from antenna_drake.control.wind import WindConfig
-    from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG
-    from antenna_drake.plots.control import plot_tracking_errors_side_by_side
-    from antenna_drake.scenario import load_scenario
-
-    cases = [("paper_k1", "nominal", 1.0, False, "inverse_dynamics"),
-             ("paper_k1", "model +20 %, wind gusts", 1.2, True, "inverse_dynamics"),
-             ("paper_10t", "nominal", 1.0, False, "inverse_dynamics"),
-             ("paper_10t", "model +20 %, wind gusts", 1.2, True, "inverse_dynamics"),
-             ("paper_k1", "plain PD on legs (no model)", 1.0, False, "pd_legs")]
-    duration = None
-    if opt.short:  # tests: the first two cases, the first half second
-        cases, duration = cases[:2], 0.5
-    rows, results = [], {}
-    for name, label, scale, wind, law in cases:
-        s = load_scenario(name)
-        if law != "inverse_dynamics":
-            s = dc.replace(s, controller=WorkspaceControllerConfig(law=law))
-        cfg = SimulationConfig(wind=WindConfig() if wind else None, duration_s=duration)
-        model = ClosedFormModel(scaled_model_scenario(s, scale)) if scale != 1.0 else None
-        r = simulate_closed_loop(s, "paper", cfg, controller_model=model)
-        results[(name, label)] = r
-        sm = r.summary
-        rows.append([name, label, *sm["max_tracking_error_rpy_deg"], sm["max_position_error_m"] * 1e3,
-                     sm["max_actuator_force_n"], sm["saturated"], TRACKING_ERROR_BOUND_DEG,
-                     sm["real_time_factor"]])
-    table = Table(
-        "tracking_error",
-        "Tracking error of the paper maneuver (2 s, roll 5 / pitch 10 / yaw (azimuth) 10 deg), max over the run",
-        ["scenario", "case", "roll (deg)", "pitch (deg)", "yaw (deg)", "position (mm)", "max force (N)", "saturated",
-         "paper bound (deg)", "real-time factor"],
-        rows,
-        note="Predicted (Drake plant, 1 kHz zero-order-hold controller). Assumed: the `paper` maneuver (roll 5, "
-             "pitch 10, yaw 10 deg, minimum-jerk rest-to-rest in 2 s), the gains (25 Hz, critically damped), the "
-             "wind model (10 m/s mean, Kaimal gusts). The paper's bound of +-0.05 deg is given.",
-    )
-    first = next(iter(results.values()))
-    worst_key = max(results, key=lambda k: results[k].summary["max_tracking_error_deg"]
-                    if "PD" not in k[1] else -1)
-    fig = plot_tracking_errors_side_by_side([first, results[worst_key]],
-                                            ["paper_k1, nominal", f"{worst_key[0]}, {worst_key[1]}"])
-    nominal = first.summary["max_tracking_error_deg"]
-    text = (f"Nominal maximum tracking error {nominal:.2e} deg against the paper's +-0.05 deg; with the "
-            "controller's platform/payload model 20 % heavy and wind gusts, and for the plain leg-space PD law with "
-            "the same gains, see the table.")
-    return Section("Closed-loop pointing control (paper Sec. 5, Figs. 11-12)", text, [table],
-                   {"fig12_tracking_error": fig},
-                   {"max_tracking_error_deg": {f"{k[0]}: {k[1]}": v.summary["max_tracking_error_deg"]
-                                               for k, v in results.items()}})
+    return run(opt)
 
 
 def _calibrated(opt: ReproduceOptions):

@@ -1,0 +1,172 @@
+"""Operating envelope: the maximum pointing error of a maneuver against the mean wind speed.
+
+For one controller and payload the envelope is the maximum over the run of the pointing error of
+the maneuver flown in a mean wind ``V`` (with the run's model error and sensor noise), for a dense
+set of speeds. It is predicted by superposition::
+
+    e(t; V) = e_no_wind(t) + e_wind(t; V)
+
+``e_no_wind`` is one simulated run without wind (maneuver, model error, noise: nonlinear effects such
+as Coulomb friction included); ``e_wind`` is the wind model's wrench on the desired path at speed V
+(mean wind plus the same seeded gusts the simulation would draw) through the sampled loop frozen
+along the maneuver (:class:`~antenna_drake.analysis.loop_response.PathLoop`). The mean wind's wrench
+scales with V^2 (dynamic pressure); the gusts' spectrum also changes shape with V (Kaimal: L/V).
+Time simulations at a few speeds check the superposition (:func:`validate`).
+
+Also per speed:
+
+* ``steady_error_deg``: the error left by the mean wind when the loop holds the maneuver's final
+  pose (the linear response after a long hold): zero with integral action, proportional to V^2
+  without;
+* ``gust_rms_deg``: the stationary RMS of the gusts' pointing error at the initial pose, from the
+  loop's frequency response and the gust spectrum (longitudinal gusts, quasi-steady: the wrench
+  derivative ``2 W_mean / V``), beside the one realisation a run sees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from antenna_drake.analysis.runs import RunSignals, signal_stats
+
+#: Default speeds of the dense curve, m/s.
+DEFAULT_SPEEDS_M_S = tuple(float(v) for v in np.arange(0.0, 25.5, 1.0))
+#: Hold after the maneuver for the steady error, s.
+STEADY_HOLD_S = 4.0
+
+
+@dataclasses.dataclass
+class Envelope:
+    """The envelope of one controller on one payload; errors in deg, speeds in m/s."""
+
+    scenario_name: str
+    controller: str
+    speeds_m_s: np.ndarray
+    max_error_deg: np.ndarray
+    wind_max_deg: np.ndarray
+    steady_error_deg: np.ndarray
+    gust_rms_deg: np.ndarray
+    no_wind_max_deg: float
+    bound_deg: float
+    validation: list = dataclasses.field(default_factory=list)
+
+    @property
+    def exceeds_at_m_s(self) -> float | None:
+        """Lowest speed of the dense curve where the maximum error reaches the bound (interpolated), else None."""
+        v, e = self.speeds_m_s, self.max_error_deg
+        over = np.flatnonzero(e >= self.bound_deg)
+        if over.size == 0:
+            return None
+        k = int(over[0])
+        if k == 0:
+            return float(v[0])
+        return float(v[k - 1] + (self.bound_deg - e[k - 1]) * (v[k] - v[k - 1]) / (e[k] - e[k - 1]))
+
+    @property
+    def bound_speed_lower_estimate_m_s(self) -> float:
+        """Speed at which ``no_wind_max + wind_max(V_top) (V / V_top)^2`` reaches the bound, m/s.
+
+        A lower estimate of where the bound is reached beyond the curve (the maximum of a sum is at most
+        the sum of the maxima), if the wind term keeps scaling with V^2; inf where nothing is left.
+        """
+        v, w = float(self.speeds_m_s[-1]), float(self.wind_max_deg[-1])
+        room = self.bound_deg - self.no_wind_max_deg
+        if room <= 0:
+            return 0.0
+        return math.inf if w <= 0 else v * math.sqrt(room / w)
+
+    def at(self, speed_m_s: float) -> float:
+        """The predicted maximum error at one speed (interpolated on the dense curve), deg."""
+        return float(np.interp(speed_m_s, self.speeds_m_s, self.max_error_deg))
+
+    def summary(self) -> dict:
+        return {"controller": self.controller, "speeds_m_s": self.speeds_m_s.tolist(),
+                "max_error_deg": self.max_error_deg.tolist(), "steady_error_deg": self.steady_error_deg.tolist(),
+                "gust_rms_deg": self.gust_rms_deg.tolist(), "no_wind_max_deg": self.no_wind_max_deg,
+                "exceeds_bound_at_m_s": self.exceeds_at_m_s,
+                "bound_speed_lower_estimate_m_s": self.bound_speed_lower_estimate_m_s,
+                "validation": self.validation}
+
+
+def _wrenches(wind, speeds, X, t) -> np.ndarray:
+    from antenna_drake.control.wind import wind_wrench
+
+    return np.stack([wind_wrench(dataclasses.replace(wind, mean_speed_m_s=float(v)), X, t) for v in speeds], axis=2)
+
+
+def gust_rms(loop, wind, speeds, X0, f_num: int = 400) -> np.ndarray:
+    """Stationary RMS (len(speeds),) deg of the gusts' pointing error (worst rotation) at pose X0.
+
+    ``sigma^2 = int |H(f) dW|^2 S_u(f) df`` over the wind's gust band, H the loop's response to the
+    wrench (``loop``: a DiscreteLoop), ``dW = 2 W_mean / V`` the quasi-steady wrench per m/s of
+    longitudinal gust, ``S_u`` the wind model's longitudinal spectrum (one-sided).
+    """
+    from antenna_drake.analysis.loop import frequency_response
+    from antenna_drake.control.wind import kaimal_spectrum, wind_wrench
+
+    A, B_w, _, C_pose, _ = loop.matrices()
+    f = np.geomspace(wind.gust_min_frequency_hz, min(wind.gust_max_frequency_hz, 0.49 / loop.T), f_num)
+    X0 = np.asarray(X0, float)[None]
+    mean = dataclasses.replace(wind, turbulence_intensity=0.0, mean_speed_m_s=1.0)
+    W1 = wind_wrench(mean, X0, np.zeros(1))[0]  # the mean wrench at 1 m/s; at V it is V^2 W1
+    H = frequency_response(A, B_w @ W1[:, None], C_pose[3:], np.zeros((3, 1)), loop.T, f)[:, :, 0]  # (F, 3)
+    out = []
+    for v in speeds:
+        cfg = dataclasses.replace(wind, mean_speed_m_s=float(v))
+        if v <= 0:
+            out.append(0.0)
+            continue
+        g = np.abs(2.0 * v * H) ** 2  # |H dW|^2 with dW = 2 W_mean / V = 2 V W1
+        var = np.trapezoid(g * kaimal_spectrum(f, cfg)[:, None], f, axis=0)
+        out.append(float(np.degrees(np.sqrt(var.max()))))
+    return np.array(out)
+
+
+def wind_envelope(path_loop, no_wind: RunSignals, wind, *, speeds=DEFAULT_SPEEDS_M_S, bound_deg: float = 0.05,
+                  controller: str = "", scenario_name: str = "") -> Envelope:
+    """The envelope (module docstring) from the no-wind run and the loop along the maneuver.
+
+    Parameters
+    ----------
+    path_loop : :class:`~antenna_drake.analysis.loop_response.PathLoop` of the run's controller and model.
+    no_wind : the simulated run without wind (same maneuver, model error, sensors).
+    wind : WindConfig template (direction, turbulence, seed, aerodynamics); its speed is replaced.
+    speeds : mean wind speeds, m/s.
+    bound_deg : the pointing requirement, deg.
+    """
+    speeds = np.asarray(speeds, float)
+    t = no_wind.time_s
+    X = path_loop.desired_poses(t)
+    e_w = np.degrees(path_loop.response(t, _wrenches(wind, speeds, X, t)))  # (N, 3, V)
+    total = no_wind.rpy_error_deg[:, :, None] + e_w
+    max_err = np.abs(total).max(axis=(0, 1))
+    wind_max = np.abs(e_w).max(axis=(0, 1))
+    # The mean wind's wrench scales with V^2, so does its linear steady response: one speed suffices.
+    T, v_ref = path_loop.T, float(speeds.max()) if speeds.max() > 0 else 1.0
+    t_hold = np.arange(int(round((path_loop.maneuver.move_duration_s + STEADY_HOLD_S) / T)) + 1) * T
+    mean = dataclasses.replace(wind, turbulence_intensity=0.0)
+    e_hold = np.degrees(path_loop.response(t_hold, _wrenches(mean, [v_ref], path_loop.desired_poses(t_hold),
+                                                             t_hold)))
+    steady = float(np.abs(e_hold[-1]).max()) * (speeds / v_ref) ** 2
+    rms = gust_rms(path_loop.loops[0], wind, speeds, path_loop.home_pose)
+    return Envelope(scenario_name, controller, speeds, max_err, wind_max, steady, rms,
+                    signal_stats(no_wind.rpy_error_deg)[0], float(bound_deg))
+
+
+def validate(envelope: Envelope, path_loop, no_wind: RunSignals, runs: dict[float, RunSignals], wind) -> list[dict]:
+    """Compare simulated runs in wind (speed -> RunSignals) with the superposition; stores and returns the rows."""
+    rows = []
+    for v, r in sorted(runs.items()):
+        e_w = np.degrees(path_loop.response(r.time_s, _wrenches(wind, [v], path_loop.desired_poses(r.time_s),
+                                                                r.time_s)))[:, :, 0]
+        pred = signal_stats(no_wind.rpy_error_deg + e_w)[0]
+        sim = float(r.summary["max_tracking_error_deg"])
+        rows.append({"speed_m_s": float(v), "simulated_max_deg": sim, "predicted_max_deg": pred,
+                     "difference_percent": 100.0 * (pred - sim) / sim,
+                     "simulated_wind_max_deg": signal_stats(r.rpy_error_deg - no_wind.rpy_error_deg)[0],
+                     "linear_wind_max_deg": signal_stats(e_w)[0]})
+    envelope.validation = rows
+    return rows

@@ -1,0 +1,365 @@
+"""The report's control section: the cascade on the series-elastic plant, loop margins, error budget, envelope.
+
+:func:`study_control` (``antenna-drake reproduce``) runs
+
+* the headline run (the issue's requirement): ``simulate --maneuver paper --wind-speed-m-s 20
+  --model-scale 1.2`` with sensor noise, cascade controller, series-elastic legs, for paper_calibrated
+  and paper_10t; the first round's plant (ideal force legs, exact state) with the paper's Fig. 11 law
+  in the same conditions as comparison rows;
+* the closed-loop margins of ``antenna-drake loop`` for paper_k1, paper_k2, paper_calibrated and
+  paper_10t (cascade), the paper's law and the leg PD law on the same plant (stability from the poles),
+  Bode and disturbance-response plots;
+* the pointing error budget (:mod:`antenna_drake.analysis.pointing_budget`) and the operating envelope
+  (:mod:`antenna_drake.analysis.envelope`) of each payload.
+
+The simulations go to ``opt.workers`` local processes while the linear analyses run here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from antenna_drake.report import Section, Table
+
+#: Scenarios of the margins table.
+MARGIN_SCENARIOS = ("paper_k1", "paper_k2", "paper_calibrated", "paper_10t")
+#: Payloads of the budget and the envelope (the issue's requirement).
+PAYLOADS = ("paper_calibrated", "paper_10t")
+#: Laws shown on the series-elastic plant beside the cascade (stability from the loop only).
+OTHER_LAWS = ("inverse_dynamics", "pd_legs")
+#: Speeds (m/s) printed in the envelope table.
+TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
+
+
+def _p_only():
+    from antenna_drake.config.controllers import CascadeControllerConfig
+
+    return CascadeControllerConfig(integral_action=False)
+
+
+def _run_specs(short: bool, setup):
+    """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
+    from antenna_drake.analysis.pointing_budget import budget_runs
+    from antenna_drake.analysis.runs import RunSpec
+    from antenna_drake.config.controllers import WorkspaceControllerConfig
+    from antenna_drake.config.run import SimulationConfig
+    from antenna_drake.control.simulate import scaled_model_scenario
+    from antenna_drake.scenario import load_scenario
+
+    payloads = PAYLOADS[:1] if short else PAYLOADS
+    specs = []
+    for name in payloads:
+        s = load_scenario(name)
+        specs += [dataclasses.replace(r, name=f"{name}:{r.name}") for r in budget_runs(s, setup)]
+        model = scaled_model_scenario(s, setup.model_scale)
+        base = SimulationConfig(duration_s=setup.duration_s, controller=_p_only(), sensors=setup.sensors)
+        if short:
+            continue
+        specs.append(RunSpec(f"{name}:p_only_no_wind", s, base, model, setup.maneuver, "P-only, no wind"))
+        if name == "paper_calibrated":
+            specs.append(RunSpec(f"{name}:p_only_total", s, dataclasses.replace(base, wind=setup.wind), model,
+                                 setup.maneuver, "P-only, the requirement run"))
+    for name in ("paper_k1",) if short else ("paper_k1", "paper_calibrated"):
+        s = load_scenario(name)
+        cfg = SimulationConfig(duration_s=setup.duration_s, leg_model="ideal_force", exact_state_feedback=True,
+                               controller=WorkspaceControllerConfig(), bushing_stiffness_n_per_m=1e9, wind=setup.wind)
+        specs.append(RunSpec(f"{name}:first_round", s, cfg, scaled_model_scenario(s, setup.model_scale),
+                             setup.maneuver, "first round: ideal force legs, exact state, Fig. 11 law"))
+    return specs
+
+
+def _loop_rows(names, short: bool):
+    """Linear analysis of each scenario: the cascade's margins, the other laws' stability; plot data."""
+    from antenna_drake.analysis import loop as L
+    from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.scenario import load_scenario
+
+    rows: list = []
+    bodes: dict = {}
+    marks: dict = {}
+    dists: dict = {}
+    summary: dict = {}
+    for name in names:
+        s = load_scenario(name)
+        for law in ("cascade",) + (OTHER_LAWS[:1] if short else OTHER_LAWS):
+            cl, ctx, _ = L.build_loop_model(s, default_controller_config(law))
+            lp = L.discrete_loop(cl, ctx)
+            poles = L.poles(lp)
+            worst = max(poles, key=lambda p: p["magnitude_z"])
+            stable = worst["magnitude_z"] < 1.0
+            f1 = cl.controller.gains().get("first_mode_hz", math.nan) if hasattr(cl.controller, "gains") else math.nan
+            ki = cl.controller.gains().get("integral_gain_1_per_s", math.nan) if law == "cascade" else math.nan
+            entry = {"stable": stable, "max_abs_z": worst["magnitude_z"]}
+            if stable:
+                f = np.geomspace(0.01, 0.49 / lp.T, 200)
+                a = L.analyse(cl, ctx, f_hz=f)
+                per = a["per_leg"][a["worst_leg"] - 1]
+                lp_ = a["lightest_pole"]
+                rows.append([name, law, True, worst["magnitude_z"], a["gain_margin_db"], per["gain_margin_hz"],
+                             a["phase_margin_deg"], per["phase_margin_hz"], a["sensitivity_peak_db"],
+                             lp_["frequency_hz"], lp_["damping_ratio"], f1, ki])
+                entry.update({k: a[k] for k in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak_db")},
+                             lightest_pole=lp_)
+                if law == "cascade":
+                    bodes[name] = L.bode_table(lp, a["worst_leg"] - 1, f)
+                    marks[name] = per
+                    dists[name] = a["disturbance_response"]
+            else:
+                rows.append([name, law, False, worst["magnitude_z"], math.nan, math.nan, math.nan, math.nan,
+                             math.nan, worst["frequency_hz"], worst["damping_ratio"], f1, ki])
+                entry["unstable_pole"] = worst
+            summary.setdefault(name, {})[law] = entry
+    return rows, bodes, marks, dists, summary
+
+
+def _margins_table(rows) -> Table:
+    return Table(
+        "control_margins",
+        "Closed-loop linear analysis on the series-elastic plant (antenna-drake loop): margins of the worst leg "
+        "broken at its drive command",
+        ["scenario", "controller", "stable", "max |z|", "gain margin (dB)", "at (Hz)", "phase margin (deg)",
+         "at (Hz)", "sensitivity peak (dB)", "lightest / unstable pole (Hz)", "its damping ratio",
+         "first locked-actuator mode (Hz)", "pointing integral gain (1/s)"],
+        rows,
+        note="Predicted: the exact linear sampled loop (Drake linearization of plant and drives, the controller's "
+             "update linearised, 1 kHz hold, one sample of sensor latency) at the initial position, the "
+             "controller's model exact. The issue requires stable, |gain margin| >= 6 dB and phase margin >= 40 deg "
+             "(a negative gain margin: a gain reduction by that much destabilises, the loop is conditionally "
+             "stable). For an unstable loop the pole of largest |z| is given instead of the lightest. Assumed: the "
+             "actuator (reflected mass, friction, drive lag), the sensors and the cascade's gain fractions.",
+        digits=4)
+
+
+def _tracking_rows(runs, budgets, loops, bound, setup):
+    w = setup.wind.mean_speed_m_s
+    case = f"paper maneuver, wind {w:g} m/s, model x{setup.model_scale:g}, sensor noise"
+    out = []
+
+    def row(scenario, plant, ctrl, r):
+        sm = r.summary
+        out.append([scenario, plant, ctrl, case, *sm["max_tracking_error_rpy_deg"], sm["max_tracking_error_deg"],
+                    sm["final_tracking_error_deg"], sm.get("max_estimation_error_deg", math.nan),
+                    sm["max_actuator_force_n"], sm["saturated"], bound, sm["max_tracking_error_deg"] <= bound,
+                    sm["real_time_factor"]])
+
+    for name in budgets:
+        row(name, "series-elastic legs, sensors", "cascade", runs[f"{name}:total"])
+        if f"{name}:p_only_total" in runs:
+            row(name, "series-elastic legs, sensors", "cascade without integral action", runs[f"{name}:p_only_total"])
+    for name in budgets:
+        for law in OTHER_LAWS:
+            e = loops.get(name, {}).get(law)
+            if e is not None and not e["stable"]:
+                p = e["unstable_pole"]
+                out.append([name, "series-elastic legs, sensors", law,
+                            f"not simulated: the linear loop is unstable (pole {p['frequency_hz']:.3g} Hz, "
+                            f"damping {p['damping_ratio']:.2g}, |z| = {p['magnitude_z']:.4f})", *[math.nan] * 5,
+                            math.nan, math.nan, None, bound, False, math.nan])
+    for key in (k for k in runs if k.endswith(":first_round")):
+        row(key.split(":")[0], "first round: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
+    return out
+
+
+def _tracking_table(rows) -> Table:
+    return Table(
+        "tracking_error",
+        "Pointing error of the paper maneuver (true pose; max over the run)",
+        ["scenario", "plant", "controller", "case", "roll (deg)", "pitch (deg)", "yaw (deg)", "max (deg)",
+         "final (deg)", "max estimation error (deg)", "max actuator force (N)", "saturated", "paper bound (deg)",
+         "meets bound", "real-time factor"],
+        rows,
+        note="Predicted (Drake simulation; the pointing error always on the true platform pose). Given: the paper's "
+             "+-0.05 deg bound. Assumed: the `paper` maneuver (roll 5, pitch 10, yaw 10 deg, minimum-jerk in 2 s), "
+             "the wind model (mean speed, Kaimal gusts, seed 0, aerodynamic coefficients), the sensors (noise, "
+             "quantisation, latency), the actuators, the controller's 20 % heavy platform/payload model. The first "
+             "round's plant is an ideal force source on rigid legs read by an exact state (kept for comparison, "
+             "not for sizing).",
+        digits=4)
+
+
+def _budget_table(budgets, bound) -> Table:
+    names = list(budgets)
+    cols = ["contribution", "how it is obtained"]
+    for n in names:
+        cols += [f"{n} max (deg)", f"{n} RMS (deg)", f"{n} linear max (deg)", f"{n} linear RMS (deg)"]
+    first = budgets[names[0]]
+    rows = []
+    for k, c in enumerate(first.contributions):
+        r = [c.label, c.source + (f"; linear: {c.linear_source}" if c.linear_source else "")]
+        for n in names:
+            d = budgets[n].contributions[k]
+            r += [d.max_deg, d.rms_deg, d.linear_max_deg, d.linear_rms_deg]
+        rows.append(r)
+
+    def comb(label, how, get):
+        r = [label, how]
+        for n in names:
+            mx, rms = get(budgets[n])
+            r += [mx, rms, math.nan, math.nan]
+        rows.append(r)
+
+    comb("sum of the five maxima", "a bound (peaks aligned)", lambda b: (b.sum_of_max_deg, math.nan))
+    comb("root sum of squares", "of the maxima; of the RMS values (independent contributions)",
+         lambda b: (b.rss_of_max_deg, b.rss_of_rms_deg))
+    comb("no-wind run + linear wind", "the envelope's superposition at this wind", lambda b: (b.predicted_max_deg,
+                                                                                           math.nan))
+    comb("measured total", "the requirement run (simulation)", lambda b: (b.measured_max_deg, b.measured_rms_deg))
+    comb("requirement (given)", "the paper's bound", lambda b: (bound, math.nan))
+    F = first.setup.stiffness_factor
+    return Table(
+        "pointing_budget",
+        f"Pointing error budget of the requirement run (paper maneuver, wind {first.setup.wind.mean_speed_m_s:g} m/s, "
+        f"model x{first.setup.model_scale:g}, sensor noise; cascade, series-elastic legs)",
+        cols, rows,
+        note="Predicted. Five simulations from the same seeds switch the effects on one after the other (servo: "
+             "maneuver alone, exact model, ideal sensors, no wind; + model error; + sensor noise and quantisation; "
+             f"+ wind); a sixth with leg and bushing stiffness x{F:g} (gains held) separates the structural "
+             "deflection, the servo run's error being taken as linear in the compliance (assumed). The five signals "
+             "add up to the total exactly; their maxima (over the run and the three rotations) and RMS values (worst "
+             "rotation) do not. Linear: the exact sampled loop frozen at five poses along the maneuver and "
+             "interpolated, driven by the wind model's wrench (mean and gusts split) or by white reading errors of "
+             "the sensors' noise and quantisation (quantisation as uniform white noise: assumed). The servo and the "
+             "model error enter through the feed-forward, which the linear loop does not contain. Assumed: as in the "
+             "tracking table.",
+        digits=3)
+
+
+def _envelope_tables(envelopes, loops, bound):
+    rows, vrows = [], []
+    for (name, ctrl), env in envelopes.items():
+        idx = [int(np.argmin(np.abs(env.speeds_m_s - v))) for v in TABLE_SPEEDS]
+        ex = env.exceeds_at_m_s
+        where = (f"{ex:.3g} m/s" if ex is not None else
+                 f"not in 0-{env.speeds_m_s[-1]:g} m/s (V^2 extrapolation: >= {env.bound_speed_lower_estimate_m_s:.3g}"
+                 " m/s)")
+        rows.append([name, ctrl, True, *env.max_error_deg[idx], env.steady_error_deg[idx[4]],
+                     env.gust_rms_deg[idx[4]], where])
+        for v in env.validation:
+            vrows.append([name, ctrl, v["speed_m_s"], v["simulated_max_deg"], v["predicted_max_deg"],
+                          v["difference_percent"], v["simulated_wind_max_deg"], v["linear_wind_max_deg"]])
+    for name in {n for n, _ in envelopes}:
+        for law in OTHER_LAWS:
+            e = loops.get(name, {}).get(law)
+            if e is not None and not e["stable"]:
+                rows.append([name, law, False, *[math.nan] * len(TABLE_SPEEDS), math.nan, math.nan,
+                             f"everywhere: the loop is unstable (|z| = {e['max_abs_z']:.4f})"])
+    cols = ["scenario", "controller", "stable", *[f"max at {v:g} m/s (deg)" for v in TABLE_SPEEDS],
+            "steady error at 20 m/s, hold (deg)", "gust RMS at 20 m/s, stationary (deg)",
+            f"reaches {bound:g} deg at"]
+    env_t = Table("operating_envelope", "Operating envelope: maximum pointing error of the paper maneuver against "
+                  "the mean wind speed (model x1.2, sensor noise)", cols, rows,
+                  note="Predicted by superposition: the simulated run without wind plus the linear loop's response to "
+                       "the wind model's wrench at each speed (mean wind scaling with V^2, the same seeded gusts; the "
+                       "loop frozen along the maneuver). Steady error: the mean wind's error left while holding the "
+                       "final pose (linear, after 4 s). Gust RMS: stationary, from the loop's frequency response and "
+                       "the longitudinal Kaimal spectrum at the initial pose. The V^2 extrapolation is a lower "
+                       "estimate (max of a sum <= sum of maxima) outside the range computed. Given: the bound.",
+                  digits=3)
+    val_t = Table("envelope_validation", "Operating envelope: time simulations against the superposition",
+                  ["scenario", "controller", "wind (m/s)", "simulated max (deg)", "predicted max (deg)",
+                   "difference (%)", "simulated wind term max (deg)", "linear wind term max (deg)"], vrows,
+                  note="Simulated wind term: the run minus the same run without wind (same seeds).", digits=4)
+    return env_t, val_t
+
+
+def study_control(opt) -> Section:
+    """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant: see the module docstring."""
+    from antenna_drake.analysis.envelope import validate, wind_envelope
+    from antenna_drake.analysis.loop_response import build_path_loop
+    from antenna_drake.analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
+    from antenna_drake.analysis.runs import RunBatch
+    from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
+    from antenna_drake.plots import control as plots
+    from antenna_drake.scenario import load_scenario
+
+    short = bool(opt.short)
+    setup = BudgetSetup(duration_s=0.3, nodes=(0.0, 1.0)) if short else BudgetSetup()
+    batch = RunBatch(_run_specs(short, setup), opt.workers)  # simulations start; linear work meanwhile
+    payloads = PAYLOADS[:1] if short else PAYLOADS
+    loop_rows, bodes, marks, dists, loops = _loop_rows(("paper_calibrated",) if short else MARGIN_SCENARIOS, short)
+    path = {}
+    for name in payloads:
+        s = load_scenario(name)
+        for label, ctrl in (("cascade", None), ("cascade without integral action", _p_only()))[:1 if short else 2]:
+            path[(name, label)] = build_path_loop(s, setup.maneuver, ctrl, sensors=setup.sensors,
+                                                  model_scale=setup.model_scale, nodes=setup.nodes)
+    runs = batch.results()
+    budgets, envelopes = {}, {}
+    for name in payloads:
+        s = load_scenario(name)
+        chain = {k: runs[f"{name}:{k}"] for k in BUDGET_RUNS}
+        budgets[name] = pointing_budget(s, setup, runs=chain, path_loop=path[(name, "cascade")])
+        for label, no_wind, total in (("cascade", f"{name}:no_wind", f"{name}:total"),
+                                      ("cascade without integral action", f"{name}:p_only_no_wind",
+                                       f"{name}:p_only_total")):
+            if (name, label) not in path:
+                continue
+            env = wind_envelope(path[(name, label)], runs[no_wind], setup.wind, bound_deg=BOUND, controller=label,
+                                scenario_name=name)
+            if total in runs:
+                validate(env, path[(name, label)], runs[no_wind], {setup.wind.mean_speed_m_s: runs[total]},
+                         setup.wind)
+            envelopes[(name, label)] = env
+
+    tracking = _tracking_table(_tracking_rows(runs, budgets, loops, BOUND, setup))
+    env_t, val_t = _envelope_tables(envelopes, loops, BOUND)
+    tables = [tracking, _margins_table(loop_rows), _budget_table(budgets, BOUND), env_t, val_t]
+    heads = [runs[f"{n}:total"] for n in payloads] + [runs[k] for k in runs if k.startswith("paper_k1:first")]
+    titles = [f"{n}: cascade, series-elastic legs" for n in payloads] + ["paper_k1: first round (ideal legs, exact "
+                                                                        "state, Fig. 11 law)"]
+    figs = {"fig12_tracking_error": plots.plot_pointing_errors(heads, titles, BOUND),
+            "control_loop_bode": plots.plot_loop_bode(bodes, marks),
+            "control_disturbance_response": plots.plot_disturbance_response(dists),
+            "pointing_budget": plots.plot_pointing_budget(list(budgets.values()), BOUND),
+            "operating_envelope": plots.plot_envelope(list(envelopes.values()), BOUND)}
+    text = _text(runs, budgets, envelopes, loops, BOUND, setup)
+    summary = {"max_tracking_error_deg": {f"{r[0]}: {r[2]}": r[7] for r in tracking.rows if np.isfinite(r[7])},
+               "budget": {n: b.summary() for n, b in budgets.items()},
+               "envelope": {f"{n}: {c}": e.summary() for (n, c), e in envelopes.items()},
+               "loop": loops, "simulation_wall_time_s": {k: r.wall_time_s for k, r in runs.items()}}
+    return Section("Closed-loop pointing control (paper Sec. 5, Figs. 11-12)", text, tables, figs, summary)
+
+
+def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
+    w = setup.wind.mean_speed_m_s
+    parts = [f"**Headline** (predicted): the cascade controller (motor servos, the paper's Fig. 11 inverse dynamics "
+             f"as feed-forward, task-space integral action, integral force feedback) on the series-elastic legs, "
+             f"reading only its sensors, flies the paper maneuver (assumed) in a {w:g} m/s wind (assumed model) with "
+             f"the controller's platform/payload model {100 * (setup.model_scale - 1):.0f} % heavy and sensor noise "
+             f"with a maximum pointing error of "]
+    parts.append(", ".join(f"{b.measured_max_deg:.2g} deg ({n})" for n, b in budgets.items()))
+    parts.append(f", against the paper's +-{bound:g} deg (given). ")
+    for n, b in budgets.items():
+        big = max(b.chain, key=lambda c: c.max_deg)
+        parts.append(f"{n}: the largest budget line is {big.label.split(' (')[0]} ({big.max_deg:.2g} deg); "
+                     f"the linear model's wind term {b.contribution('wind').linear_max_deg:.2g} deg against "
+                     f"{b.contribution('wind').max_deg:.2g} deg simulated. ")
+    for n in budgets:
+        for law in OTHER_LAWS:
+            e = loops.get(n, {}).get(law)
+            if e is not None and not e["stable"]:
+                p = e["unstable_pole"]
+                parts.append(f"The {law} law acting through the series-elastic legs is unstable on {n} (loop: pole "
+                             f"at {p['frequency_hz']:.3g} Hz, |z| = {p['magnitude_z']:.4f}); it is not simulated. ")
+    light = loops.get("paper_k1", {}).get("inverse_dynamics")
+    if light is not None and light["stable"]:
+        parts.append(f"On the light paper_k1 platform the paper's law is stable there but with a phase margin of "
+                     f"{light['phase_margin_deg']:.3g} deg (the issue asks 40) and a lightest pole damped "
+                     f"{light['lightest_pole']['damping_ratio']:.2g}. ")
+    first = [(k.split(":")[0], r) for k, r in runs.items() if k.endswith(":first_round")]
+    if first:
+        parts.append("The first round's plant (ideal force legs, exact state) with the paper's law in the same "
+                     "conditions: " + ", ".join(f"{r.summary['max_tracking_error_deg']:.2g} deg ({n})"
+                                                 for n, r in first) + " (a proportional offset growing with V^2). ")
+    for (n, c), env in envelopes.items():
+        if c == "cascade":
+            ex = env.exceeds_at_m_s
+            parts.append(f"Envelope, {n}: the cascade's maximum error stays between {env.max_error_deg.min():.2g} and "
+                         f"{env.max_error_deg.max():.2g} deg over 0-{env.speeds_m_s[-1]:g} m/s" +
+                         (f", reaching the bound at {ex:.3g} m/s. " if ex is not None else
+                          f" (below the bound; the V^2 extrapolation of its wind term reaches it at no less than "
+                          f"{env.bound_speed_lower_estimate_m_s:.3g} m/s). "))
+    return "".join(parts)
