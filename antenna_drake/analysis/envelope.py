@@ -125,6 +125,21 @@ def gust_rms(loop, wind, speeds, X0, f_num: int = 400) -> np.ndarray:
     return np.array(out)
 
 
+def steady_error(path_loop, wind, speeds, hold_s: float = STEADY_HOLD_S) -> np.ndarray:
+    """The mean wind's pointing error (deg, worst rotation) left while holding the maneuver's final pose.
+
+    The linear response to the mean wind (no gusts) ``hold_s`` after the move ends. The mean wrench
+    scales with V^2 (dynamic pressure) and so does its linear response: it is computed at the highest
+    speed and scaled.
+    """
+    speeds = np.asarray(speeds, float)
+    T, v_ref = path_loop.T, float(speeds.max()) if speeds.max() > 0 else 1.0
+    t = np.arange(int(round((path_loop.maneuver.move_duration_s + hold_s) / T)) + 1) * T
+    mean = dataclasses.replace(wind, turbulence_intensity=0.0)
+    e = np.degrees(path_loop.response(t, _wrenches(mean, [v_ref], path_loop.desired_poses(t), t)))
+    return float(np.abs(e[-1]).max()) * (speeds / v_ref) ** 2
+
+
 def wind_envelope(path_loop, no_wind: RunSignals, wind, *, speeds=DEFAULT_SPEEDS_M_S, bound_deg: float = 0.05,
                   controller: str = "", scenario_name: str = "") -> Envelope:
     """The envelope (module docstring) from the no-wind run and the loop along the maneuver.
@@ -144,13 +159,7 @@ def wind_envelope(path_loop, no_wind: RunSignals, wind, *, speeds=DEFAULT_SPEEDS
     total = no_wind.rpy_error_deg[:, :, None] + e_w
     max_err = np.abs(total).max(axis=(0, 1))
     wind_max = np.abs(e_w).max(axis=(0, 1))
-    # The mean wind's wrench scales with V^2, so does its linear steady response: one speed suffices.
-    T, v_ref = path_loop.T, float(speeds.max()) if speeds.max() > 0 else 1.0
-    t_hold = np.arange(int(round((path_loop.maneuver.move_duration_s + STEADY_HOLD_S) / T)) + 1) * T
-    mean = dataclasses.replace(wind, turbulence_intensity=0.0)
-    e_hold = np.degrees(path_loop.response(t_hold, _wrenches(mean, [v_ref], path_loop.desired_poses(t_hold),
-                                                             t_hold)))
-    steady = float(np.abs(e_hold[-1]).max()) * (speeds / v_ref) ** 2
+    steady = steady_error(path_loop, wind, speeds)
     rms = gust_rms(path_loop.loops[0], wind, speeds, path_loop.home_pose)
     return Envelope(scenario_name, controller, speeds, max_err, wind_max, steady, rms,
                     signal_stats(no_wind.rpy_error_deg)[0], float(bound_deg))

@@ -75,6 +75,17 @@ class PathLoop:
         """max |eig A| at each node (< 1: that frozen loop is stable)."""
         return np.array([np.max(np.abs(np.linalg.eigvals(a))) for a in self.A])
 
+    def stability(self, tol: float = 1e-9) -> tuple[float, int]:
+        """(max |eig A| over the nodes without the eigenvalues at exactly 1, how many are at 1 per node).
+
+        Eigenvalues exactly at 1 belong to integrator states that nothing drives (the pointing
+        integral of a cascade without integral action keeps its state): they do not grow.
+        """
+        z = np.concatenate([np.linalg.eigvals(a) for a in self.A])
+        at_one = np.abs(z - 1.0) < tol
+        rest = np.abs(z[~at_one])
+        return float(rest.max()) if rest.size else 0.0, int(at_one.sum()) // len(self.nodes)
+
     def maneuver_fraction(self, t_s: np.ndarray) -> np.ndarray:
         """s(t) of the maneuver's time law at times t (s): 0 at the start, 1 after the move."""
         from antenna_drake.control.trajectory import quintic_profile

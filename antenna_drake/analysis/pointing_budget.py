@@ -62,8 +62,8 @@ BUDGET_RUNS = ("servo", "servo_stiff", "model", "no_wind", "total")
 class BudgetSetup:
     """The run budgeted (defaults: the issue's requirement run)."""
 
-    # Shipped maneuver name.
-    maneuver: str = "paper"
+    # Shipped maneuver name or a Maneuver.
+    maneuver: Any = "paper"
     # The wind of the total run.
     wind: WindConfig = field(default_factory=lambda: WindConfig(mean_speed_m_s=20.0))
     # The controller's platform and payload mass and inertia factor (model error), 1.

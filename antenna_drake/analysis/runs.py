@@ -5,7 +5,8 @@ runs a list of them, on up to ``workers`` forked local processes where that
 is possible (Linux, this process running one thread; otherwise one after the
 other here), and returns :class:`RunSignals`: the time, the pointing error on
 the true pose (as ``simulate`` defines it) and the summary of each run.
-Results do not depend on where a run ran.
+:class:`TaskBatch` does the same for any callables (linear analyses beside
+the runs). Results do not depend on where a task ran.
 """
 
 from __future__ import annotations
@@ -68,65 +69,77 @@ def run_one(spec: RunSpec) -> RunSignals:
                       time.perf_counter() - t0)
 
 
-_FORKED_SPECS: list[RunSpec] = []
+_FORKED_TASKS: list = []
 
 
-def _run_index(i: int) -> RunSignals:
-    spec = _FORKED_SPECS[i]
+def _run_task(i: int):
+    name, task = _FORKED_TASKS[i]
     try:
-        return run_one(spec)
+        return task()
     except Exception as e:  # the exception's payload (logs, configs) may not pickle: pass its text
-        raise RuntimeError(f"run {spec.name}: {type(e).__name__}: {e}") from None
+        raise RuntimeError(f"task {name}: {type(e).__name__}: {e}") from None
 
 
-class RunBatch:
-    """Runs started now and collected later (:meth:`results`), so that other work can overlap them.
+class TaskBatch:
+    """Tasks (``name -> callable()``) started now and collected later (:meth:`results`).
 
-    With ``workers > 1`` the runs go to a pool of forked processes created here, before this process
-    starts any thread (the specs are inherited, not pickled: Drake's SimulatorConfig does not pickle).
-    Where forking is not safe (not Linux, or this process already runs other threads) or with one
-    worker they run in this process when :meth:`results` is called.
+    With ``workers > 1`` the tasks go, in the order given, to a pool of forked processes created here
+    (the callables are inherited, not pickled: Drake's SimulatorConfig does not pickle; their results
+    must pickle). Where forking is not safe (not Linux, or this process already runs other threads or
+    another batch) or with one worker they run in this process when :meth:`results` is called.
+    Results do not depend on where a task ran.
     """
 
-    def __init__(self, specs, workers: int = 1):
-        global _FORKED_SPECS
-        self.specs = list(specs)
-        names = [s.name for s in self.specs]
-        if len(set(names)) != len(names):
-            raise ValueError(f"run names must be unique: {names}")
-        self.workers = max(1, min(int(workers), len(self.specs)))
+    def __init__(self, tasks: dict, workers: int = 1):
+        global _FORKED_TASKS
+        self.tasks = list(tasks.items())
+        self.workers = max(1, min(int(workers), len(self.tasks)))
         if self.workers > 1:
             from antenna_drake.sweep.executors import start_method
 
-            if start_method() != "fork" or _FORKED_SPECS:
+            if start_method() != "fork" or _FORKED_TASKS:
                 self.workers = 1
         self._pool: Any = None
         self._async: Any = None
         if self.workers > 1:
             import multiprocessing
 
-            _FORKED_SPECS = self.specs
+            _FORKED_TASKS = self.tasks
             self._pool = multiprocessing.get_context("fork").Pool(self.workers)
-            self._async = self._pool.map_async(_run_index, range(len(self.specs)), chunksize=1)
+            self._async = self._pool.map_async(_run_task, range(len(self.tasks)), chunksize=1)
 
-    def results(self) -> dict[str, RunSignals]:
-        """``{name: RunSignals}`` in the order given (waits for the runs; a run's exception propagates)."""
-        global _FORKED_SPECS
+    def results(self) -> dict:
+        """``{name: result}`` in the order given (waits for the tasks; a task's exception propagates)."""
+        global _FORKED_TASKS
         if self._pool is None:
-            return {s.name: run_one(s) for s in self.specs}
+            return {name: task() for name, task in self.tasks}
         try:
             out = self._async.get()
         finally:
             self._pool.terminate()
             self._pool.join()
             self._pool = None
-            _FORKED_SPECS = []
-        return {s.name: r for s, r in zip(self.specs, out)}
+            _FORKED_TASKS = []
+        return {name: r for (name, _), r in zip(self.tasks, out)}
+
+
+def run_batch(specs, workers: int = 1, extra_tasks: dict | None = None) -> TaskBatch:
+    """A :class:`TaskBatch` of the runs ``specs`` (named by their names) followed by ``extra_tasks``."""
+    import functools
+
+    tasks = {s.name: functools.partial(run_one, s) for s in specs}
+    if len(tasks) != len(list(specs)):
+        raise ValueError(f"run names must be unique: {[s.name for s in specs]}")
+    clash = set(tasks) & set(extra_tasks or {})
+    if clash:
+        raise ValueError(f"task names used twice: {sorted(clash)}")
+    return TaskBatch({**tasks, **(extra_tasks or {})}, workers)
 
 
 def run_all(specs, workers: int = 1) -> dict[str, RunSignals]:
-    """Run every spec (see :class:`RunBatch`); ``{name: RunSignals}`` in the order given."""
-    return RunBatch(specs, workers).results()
+    """Run every spec; ``{name: RunSignals}`` in the order given."""
+    specs = list(specs)
+    return run_batch(specs, workers).results()
 
 
 def signal_stats(signal_deg: np.ndarray) -> tuple[float, float]:

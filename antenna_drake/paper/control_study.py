@@ -18,7 +18,9 @@ The simulations go to ``opt.workers`` local processes while the linear analyses 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +32,22 @@ MARGIN_SCENARIOS = ("paper_k1", "paper_k2", "paper_calibrated", "paper_10t")
 PAYLOADS = ("paper_calibrated", "paper_10t")
 #: Laws shown on the series-elastic plant beside the cascade (stability from the loop only).
 OTHER_LAWS = ("inverse_dynamics", "pd_legs")
+#: Maneuver fractions of the frozen linear models in the study (1.2 % of the wind term's roll peak against
+#: 0.3 % with five: antenna_drake.analysis.loop_response).
+STUDY_NODES = (0.0, 0.5, 1.0)
 #: Speeds (m/s) printed in the envelope table.
 TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
+
+
+def short_maneuver(duration_s: float = 0.3):
+    """``--short``: the paper maneuver's rotations scaled to ``duration_s`` at the same peak accelerations."""
+    from antenna_drake.config.maneuver import get_maneuver
+
+    m = get_maneuver("paper")
+    k = (duration_s / m.move_duration_s) ** 2
+    return dataclasses.replace(m, name="paper_short", move_duration_s=duration_s,
+                               description=f"the paper maneuver scaled to {duration_s:g} s (same peak accelerations)",
+                               rotation_deg=tuple(k * v for v in m.rotation_deg))
 
 
 def _p_only():
@@ -59,9 +75,6 @@ def _run_specs(short: bool, setup):
         if short:
             continue
         specs.append(RunSpec(f"{name}:p_only_no_wind", s, base, model, setup.maneuver, "P-only, no wind"))
-        if name == "paper_calibrated":
-            specs.append(RunSpec(f"{name}:p_only_total", s, dataclasses.replace(base, wind=setup.wind), model,
-                                 setup.maneuver, "P-only, the requirement run"))
     for name in ("paper_k1",) if short else ("paper_k1", "paper_calibrated"):
         s = load_scenario(name)
         cfg = SimulationConfig(duration_s=setup.duration_s, leg_model="ideal_force", exact_state_feedback=True,
@@ -71,48 +84,37 @@ def _run_specs(short: bool, setup):
     return specs
 
 
-def _loop_rows(names, short: bool):
-    """Linear analysis of each scenario: the cascade's margins, the other laws' stability; plot data."""
+def loop_entry(name: str, law: str) -> dict:
+    """Linear analysis of ``law`` on scenario ``name`` (as ``antenna-drake loop``): a table row and plot data."""
     from antenna_drake.analysis import loop as L
     from antenna_drake.config.controllers import default_controller_config
     from antenna_drake.scenario import load_scenario
 
-    rows: list = []
-    bodes: dict = {}
-    marks: dict = {}
-    dists: dict = {}
-    summary: dict = {}
-    for name in names:
-        s = load_scenario(name)
-        for law in ("cascade",) + (OTHER_LAWS[:1] if short else OTHER_LAWS):
-            cl, ctx, _ = L.build_loop_model(s, default_controller_config(law))
-            lp = L.discrete_loop(cl, ctx)
-            poles = L.poles(lp)
-            worst = max(poles, key=lambda p: p["magnitude_z"])
-            stable = worst["magnitude_z"] < 1.0
-            f1 = cl.controller.gains().get("first_mode_hz", math.nan) if hasattr(cl.controller, "gains") else math.nan
-            ki = cl.controller.gains().get("integral_gain_1_per_s", math.nan) if law == "cascade" else math.nan
-            entry = {"stable": stable, "max_abs_z": worst["magnitude_z"]}
-            if stable:
-                f = np.geomspace(0.01, 0.49 / lp.T, 200)
-                a = L.analyse(cl, ctx, f_hz=f)
-                per = a["per_leg"][a["worst_leg"] - 1]
-                lp_ = a["lightest_pole"]
-                rows.append([name, law, True, worst["magnitude_z"], a["gain_margin_db"], per["gain_margin_hz"],
-                             a["phase_margin_deg"], per["phase_margin_hz"], a["sensitivity_peak_db"],
-                             lp_["frequency_hz"], lp_["damping_ratio"], f1, ki])
-                entry.update({k: a[k] for k in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak_db")},
-                             lightest_pole=lp_)
-                if law == "cascade":
-                    bodes[name] = L.bode_table(lp, a["worst_leg"] - 1, f)
-                    marks[name] = per
-                    dists[name] = a["disturbance_response"]
-            else:
-                rows.append([name, law, False, worst["magnitude_z"], math.nan, math.nan, math.nan, math.nan,
-                             math.nan, worst["frequency_hz"], worst["damping_ratio"], f1, ki])
-                entry["unstable_pole"] = worst
-            summary.setdefault(name, {})[law] = entry
-    return rows, bodes, marks, dists, summary
+    cl, ctx, _ = L.build_loop_model(load_scenario(name), default_controller_config(law))
+    lp = L.discrete_loop(cl, ctx)
+    poles = L.poles(lp)
+    worst = max(poles, key=lambda p: p["magnitude_z"])
+    stable = worst["magnitude_z"] < 1.0
+    g = cl.controller.gains() if hasattr(cl.controller, "gains") else {}
+    f1, ki = g.get("first_mode_hz", math.nan), g.get("integral_gain_1_per_s", math.nan)
+    entry: dict = {"stable": stable, "max_abs_z": worst["magnitude_z"]}
+    out: dict = {"entry": entry}
+    if not stable:
+        entry["unstable_pole"] = worst
+        out["row"] = [name, law, False, worst["magnitude_z"], *[math.nan] * 6, worst["frequency_hz"],
+                      worst["damping_ratio"], f1, ki]
+        return out
+    f = np.geomspace(0.01, 0.49 / lp.T, 200)
+    a = L.analyse(cl, ctx, f_hz=f)
+    per = a["per_leg"][a["worst_leg"] - 1]
+    light = a["lightest_pole"]
+    out["row"] = [name, law, True, worst["magnitude_z"], a["worst_leg"], a["gain_margin_db"], per["gain_margin_hz"],
+                  a["phase_margin_deg"], per["phase_margin_hz"], a["sensitivity_peak_db"], light["frequency_hz"],
+                  light["damping_ratio"], f1, ki]
+    entry.update({k: a[k] for k in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak_db", "worst_leg")},
+                 lightest_pole=light)
+    out.update(bode=L.bode_table(lp, a["worst_leg"] - 1, f), marks=per, disturbance=a["disturbance_response"])
+    return out
 
 
 def _margins_table(rows) -> Table:
@@ -120,7 +122,7 @@ def _margins_table(rows) -> Table:
         "control_margins",
         "Closed-loop linear analysis on the series-elastic plant (antenna-drake loop): margins of the worst leg "
         "broken at its drive command",
-        ["scenario", "controller", "stable", "max |z|", "gain margin (dB)", "at (Hz)", "phase margin (deg)",
+        ["scenario", "controller", "stable", "max abs(z)", "worst leg", "gain margin (dB)", "at (Hz)", "phase margin (deg)",
          "at (Hz)", "sensitivity peak (dB)", "lightest / unstable pole (Hz)", "its damping ratio",
          "first locked-actuator mode (Hz)", "pointing integral gain (1/s)"],
         rows,
@@ -128,14 +130,15 @@ def _margins_table(rows) -> Table:
              "update linearised, 1 kHz hold, one sample of sensor latency) at the initial position, the "
              "controller's model exact. The issue requires stable, |gain margin| >= 6 dB and phase margin >= 40 deg "
              "(a negative gain margin: a gain reduction by that much destabilises, the loop is conditionally "
-             "stable). For an unstable loop the pole of largest |z| is given instead of the lightest. Assumed: the "
+             "stable). For an unstable loop the pole of largest abs(z) is given instead of the lightest. Assumed: the "
              "actuator (reflected mass, friction, drive lag), the sensors and the cascade's gain fractions.",
         digits=4)
 
 
 def _tracking_rows(runs, budgets, loops, bound, setup):
     w = setup.wind.mean_speed_m_s
-    case = f"paper maneuver, wind {w:g} m/s, model x{setup.model_scale:g}, sensor noise"
+    man = getattr(setup.maneuver, "name", setup.maneuver)
+    case = f"{man} maneuver, wind {w:g} m/s, model x{setup.model_scale:g}, sensor noise"
     out = []
 
     def row(scenario, plant, ctrl, r):
@@ -156,7 +159,7 @@ def _tracking_rows(runs, budgets, loops, bound, setup):
                 p = e["unstable_pole"]
                 out.append([name, "series-elastic legs, sensors", law,
                             f"not simulated: the linear loop is unstable (pole {p['frequency_hz']:.3g} Hz, "
-                            f"damping {p['damping_ratio']:.2g}, |z| = {p['magnitude_z']:.4f})", *[math.nan] * 5,
+                            f"damping {p['damping_ratio']:.2g}, abs(z) = {p['magnitude_z']:.4f})", *[math.nan] * 5,
                             math.nan, math.nan, None, bound, False, math.nan])
     for key in (k for k in runs if k.endswith(":first_round")):
         row(key.split(":")[0], "first round: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
@@ -227,7 +230,7 @@ def _budget_table(budgets, bound) -> Table:
         digits=3)
 
 
-def _envelope_tables(envelopes, loops, bound):
+def _envelope_tables(envelopes, loops, path, bound):
     rows, vrows = [], []
     for (name, ctrl), env in envelopes.items():
         idx = [int(np.argmin(np.abs(env.speeds_m_s - v))) for v in TABLE_SPEEDS]
@@ -235,7 +238,10 @@ def _envelope_tables(envelopes, loops, bound):
         where = (f"{ex:.3g} m/s" if ex is not None else
                  f"not in 0-{env.speeds_m_s[-1]:g} m/s (V^2 extrapolation: >= {env.bound_speed_lower_estimate_m_s:.3g}"
                  " m/s)")
-        rows.append([name, ctrl, True, *env.max_error_deg[idx], env.steady_error_deg[idx[4]],
+        rho, ones = path[(name, ctrl)].stability()
+        stable = (f"yes (max abs(z) {rho:.4f}" + (f"; {ones} undriven integrator states at z = 1)" if ones else ")")
+                  if rho < 1 else f"no (max abs(z) {rho:.4f})")
+        rows.append([name, ctrl, stable, *env.max_error_deg[idx], env.steady_error_deg[idx[4]],
                      env.gust_rms_deg[idx[4]], where])
         for v in env.validation:
             vrows.append([name, ctrl, v["speed_m_s"], v["simulated_max_deg"], v["predicted_max_deg"],
@@ -244,8 +250,9 @@ def _envelope_tables(envelopes, loops, bound):
         for law in OTHER_LAWS:
             e = loops.get(name, {}).get(law)
             if e is not None and not e["stable"]:
-                rows.append([name, law, False, *[math.nan] * len(TABLE_SPEEDS), math.nan, math.nan,
-                             f"everywhere: the loop is unstable (|z| = {e['max_abs_z']:.4f})"])
+                rows.append([name, law, f"no (max abs(z) {e['max_abs_z']:.4f})", *[math.nan] * len(TABLE_SPEEDS),
+                             math.nan, math.nan,
+                             "everywhere: the loop is unstable (not simulated)"])
     cols = ["scenario", "controller", "stable", *[f"max at {v:g} m/s (deg)" for v in TABLE_SPEEDS],
             "steady error at 20 m/s, hold (deg)", "gust RMS at 20 m/s, stationary (deg)",
             f"reaches {bound:g} deg at"]
@@ -270,23 +277,35 @@ def study_control(opt) -> Section:
     from antenna_drake.analysis.envelope import validate, wind_envelope
     from antenna_drake.analysis.loop_response import build_path_loop
     from antenna_drake.analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
-    from antenna_drake.analysis.runs import RunBatch
+    from antenna_drake.analysis.runs import run_batch
     from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
     from antenna_drake.plots import control as plots
     from antenna_drake.scenario import load_scenario
 
     short = bool(opt.short)
-    setup = BudgetSetup(duration_s=0.3, nodes=(0.0, 1.0)) if short else BudgetSetup()
-    batch = RunBatch(_run_specs(short, setup), opt.workers)  # simulations start; linear work meanwhile
+    setup = BudgetSetup(maneuver=short_maneuver(), nodes=(0.0, 1.0)) if short else BudgetSetup(nodes=STUDY_NODES)
     payloads = PAYLOADS[:1] if short else PAYLOADS
-    loop_rows, bodes, marks, dists, loops = _loop_rows(("paper_calibrated",) if short else MARGIN_SCENARIOS, short)
-    path = {}
+    margin_names = ("paper_calibrated",) if short else MARGIN_SCENARIOS
+    laws = ("cascade",) + (OTHER_LAWS[:1] if short else OTHER_LAWS)
+    linear: dict[str, Any] = {f"loop:{n}:{law}": functools.partial(loop_entry, n, law) for n in margin_names
+                              for law in laws}
     for name in payloads:
-        s = load_scenario(name)
         for label, ctrl in (("cascade", None), ("cascade without integral action", _p_only()))[:1 if short else 2]:
-            path[(name, label)] = build_path_loop(s, setup.maneuver, ctrl, sensors=setup.sensors,
-                                                  model_scale=setup.model_scale, nodes=setup.nodes)
-    runs = batch.results()
+            linear[f"path:{name}:{label}"] = functools.partial(
+                build_path_loop, load_scenario(name), setup.maneuver, ctrl, sensors=setup.sensors,
+                model_scale=setup.model_scale, nodes=setup.nodes)
+    # Simulations first (the longest tasks), then the linear analyses, on opt.workers processes.
+    done = run_batch(_run_specs(short, setup), opt.workers, linear).results()
+    runs = {k: v for k, v in done.items() if not k.startswith(("loop:", "path:"))}
+    entries = {tuple(k.split(":")[1:]): v for k, v in done.items() if k.startswith("loop:")}
+    path = {tuple(k.split(":")[1:]): v for k, v in done.items() if k.startswith("path:")}
+    loop_rows = [e["row"] for e in entries.values()]
+    loops: dict = {}
+    for (n, law), e in entries.items():
+        loops.setdefault(n, {})[law] = e["entry"]
+    bodes = {n: e["bode"] for (n, law), e in entries.items() if law == "cascade" and "bode" in e}
+    marks = {n: e["marks"] for (n, law), e in entries.items() if law == "cascade" and "marks" in e}
+    dists = {n: e["disturbance"] for (n, law), e in entries.items() if law == "cascade" and "disturbance" in e}
     budgets, envelopes = {}, {}
     for name in payloads:
         s = load_scenario(name)
@@ -305,7 +324,7 @@ def study_control(opt) -> Section:
             envelopes[(name, label)] = env
 
     tracking = _tracking_table(_tracking_rows(runs, budgets, loops, BOUND, setup))
-    env_t, val_t = _envelope_tables(envelopes, loops, BOUND)
+    env_t, val_t = _envelope_tables(envelopes, loops, path, BOUND)
     tables = [tracking, _margins_table(loop_rows), _budget_table(budgets, BOUND), env_t, val_t]
     heads = [runs[f"{n}:total"] for n in payloads] + [runs[k] for k in runs if k.startswith("paper_k1:first")]
     titles = [f"{n}: cascade, series-elastic legs" for n in payloads] + ["paper_k1: first round (ideal legs, exact "
@@ -325,41 +344,41 @@ def study_control(opt) -> Section:
 
 def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
     w = setup.wind.mean_speed_m_s
+    man = getattr(setup.maneuver, "name", setup.maneuver)
     parts = [f"**Headline** (predicted): the cascade controller (motor servos, the paper's Fig. 11 inverse dynamics "
              f"as feed-forward, task-space integral action, integral force feedback) on the series-elastic legs, "
-             f"reading only its sensors, flies the paper maneuver (assumed) in a {w:g} m/s wind (assumed model) with "
+             f"reading only its sensors, flies the {man} maneuver (assumed) in a {w:g} m/s wind (assumed model) with "
              f"the controller's platform/payload model {100 * (setup.model_scale - 1):.0f} % heavy and sensor noise "
              f"with a maximum pointing error of "]
     parts.append(", ".join(f"{b.measured_max_deg:.2g} deg ({n})" for n, b in budgets.items()))
     parts.append(f", against the paper's +-{bound:g} deg (given). ")
     for n, b in budgets.items():
-        big = max(b.chain, key=lambda c: c.max_deg)
-        parts.append(f"{n}: the largest budget line is {big.label.split(' (')[0]} ({big.max_deg:.2g} deg); "
-                     f"the linear model's wind term {b.contribution('wind').linear_max_deg:.2g} deg against "
-                     f"{b.contribution('wind').max_deg:.2g} deg simulated. ")
-    for n in budgets:
-        for law in OTHER_LAWS:
-            e = loops.get(n, {}).get(law)
-            if e is not None and not e["stable"]:
-                p = e["unstable_pole"]
-                parts.append(f"The {law} law acting through the series-elastic legs is unstable on {n} (loop: pole "
-                             f"at {p['frequency_hz']:.3g} Hz, |z| = {p['magnitude_z']:.4f}); it is not simulated. ")
+        big = sorted(b.chain, key=lambda c: -c.max_deg)[:2]
+        wind = b.contribution("wind")
+        parts.append(f"{n}: the largest budget lines are {big[0].label.split(' (')[0]} ({big[0].max_deg:.2g} deg) "
+                     f"and {big[1].label.split(' (')[0]} ({big[1].max_deg:.2g} deg); the wind term is "
+                     f"{wind.max_deg:.2g} deg simulated, {wind.linear_max_deg:.2g} deg by the linear loop. ")
+    bad = [(n, law, e["unstable_pole"]) for n in loops for law, e in loops[n].items() if not e["stable"]]
+    if bad:
+        parts.append("Acting through the series-elastic legs, " + "; ".join(
+            f"{law} on {n} is unstable (pole {p['frequency_hz']:.3g} Hz, |z| = {p['magnitude_z']:.4f})"
+            for n, law, p in bad) + " (the linear loop; not simulated). ")
     light = loops.get("paper_k1", {}).get("inverse_dynamics")
     if light is not None and light["stable"]:
-        parts.append(f"On the light paper_k1 platform the paper's law is stable there but with a phase margin of "
-                     f"{light['phase_margin_deg']:.3g} deg (the issue asks 40) and a lightest pole damped "
+        parts.append(f"On the light paper_k1 platform the paper's law is stable, with a phase margin of "
+                     f"{light['phase_margin_deg']:.3g} deg (the issue asks 40) and its lightest pole damped "
                      f"{light['lightest_pole']['damping_ratio']:.2g}. ")
     first = [(k.split(":")[0], r) for k, r in runs.items() if k.endswith(":first_round")]
     if first:
         parts.append("The first round's plant (ideal force legs, exact state) with the paper's law in the same "
                      "conditions: " + ", ".join(f"{r.summary['max_tracking_error_deg']:.2g} deg ({n})"
-                                                 for n, r in first) + " (a proportional offset growing with V^2). ")
+                                                 for n, r in first) + " (a proportional offset). ")
     for (n, c), env in envelopes.items():
-        if c == "cascade":
-            ex = env.exceeds_at_m_s
-            parts.append(f"Envelope, {n}: the cascade's maximum error stays between {env.max_error_deg.min():.2g} and "
-                         f"{env.max_error_deg.max():.2g} deg over 0-{env.speeds_m_s[-1]:g} m/s" +
-                         (f", reaching the bound at {ex:.3g} m/s. " if ex is not None else
-                          f" (below the bound; the V^2 extrapolation of its wind term reaches it at no less than "
-                          f"{env.bound_speed_lower_estimate_m_s:.3g} m/s). "))
+        ex = env.exceeds_at_m_s
+        v0, v1 = env.speeds_m_s[0], env.speeds_m_s[-1]
+        parts.append(f"Envelope, {n}, {c}: {env.max_error_deg[0]:.3g} deg at {v0:g} m/s, {env.max_error_deg[-1]:.3g} "
+                     f"deg at {v1:g} m/s; " + (f"the bound is reached at {ex:.3g} m/s. " if ex is not None else
+                                              f"below the bound throughout (the V^2 extrapolation of the wind term "
+                                              f"reaches it at no less than "
+                                              f"{env.bound_speed_lower_estimate_m_s:.3g} m/s). "))
     return "".join(parts)
