@@ -97,8 +97,8 @@ def _wrenches(wind, speeds, X, t) -> np.ndarray:
     return np.stack([wind_wrench(dataclasses.replace(wind, mean_speed_m_s=float(v)), X, t) for v in speeds], axis=2)
 
 
-def gust_rms(loop, wind, speeds, X0, f_num: int = 400) -> np.ndarray:
-    """Stationary RMS (len(speeds),) deg of the gusts' pointing error (worst rotation) at pose X0.
+def gust_rms(loop, wind, speeds, X0, f_num: int = 400, axis: int | None = None) -> np.ndarray:
+    """Stationary RMS (len(speeds),) deg of the gusts' pointing error at pose X0: worst rotation, or ``axis``.
 
     ``sigma^2 = int |H(f) dW|^2 S_u(f) df`` over the wind's gust band, H the loop's response to the
     wrench (``loop``: a DiscreteLoop), ``dW = 2 W_mean / V`` the quasi-steady wrench per m/s of
@@ -121,7 +121,7 @@ def gust_rms(loop, wind, speeds, X0, f_num: int = 400) -> np.ndarray:
             continue
         g = np.abs(2.0 * v * H) ** 2  # |H dW|^2 with dW = 2 W_mean / V = 2 V W1
         var = np.trapezoid(g * kaimal_spectrum(f, cfg)[:, None], f, axis=0)
-        out.append(float(np.degrees(np.sqrt(var.max()))))
+        out.append(float(np.degrees(np.sqrt(var.max() if axis is None else var[axis]))))
     return np.array(out)
 
 
