@@ -56,11 +56,12 @@ def test_full_reproduce_short_writes_every_artifact(tmp_path):
         "report.md", "summary.json",
         "fig05_motion_forms.png", "fig07_08_actuator_forces.png", "fig09_harmonic_initial.png",
         "fig10_harmonic_roll20.png", "fig12_tracking_error.png", "mode_shapes_initial.png", "mode_shapes_roll20.png",
-        "table2_bands.png", "table3_bands.png",
+        "table2_bands.png", "table3_bands.png", "control_loop_bode.png", "control_disturbance_response.png",
+        "pointing_budget.png", "operating_envelope.png",
     }
     for t in ("table2_actuator_forces", "table3_natural_frequencies", "table4_harmonic_response", "tracking_error",
               "calibration_fit", "hypotheses", "identifiability", "table2_bands", "table3_bands", "table4_bands",
-              "workspace_bands"):
+              "workspace_bands", "control_margins", "pointing_budget", "operating_envelope", "envelope_validation"):
         expected |= {f"{t}.csv", f"{t}.md"}
     assert expected <= files
     report = (out / "report.md").read_text()
@@ -78,6 +79,7 @@ def test_full_reproduce_short_writes_every_artifact(tmp_path):
         assert abs(o - p) / p < 0.01
         assert d == pytest.approx(100 * (o - p) / p, rel=1e-9)
     assert summary["studies"]["control"]["max_tracking_error_deg"]
+    assert summary["studies"]["control"]["budget"]["paper_calibrated"]["measured_max_deg"] > 0
     # The paper's unstated assumptions are tested openly; the first reading's explanation of the no-load rows is gone.
     assert "## What the paper's numbers tell us" in report and "swing profile or preload" not in report
     assert {"H0", "H1", "H2", "H3", "H4"} <= set(summary["studies"]["hypotheses"])

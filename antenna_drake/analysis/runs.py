@@ -56,6 +56,14 @@ class RunSignals:
     def rpy_error_deg(self) -> np.ndarray:
         return np.degrees(self.rpy_error_rad)
 
+    @classmethod
+    def from_result(cls, name: str, result, wall_time_s: float = float("nan")) -> RunSignals:
+        """The signals of a :class:`~antenna_drake.control.simulate.ClosedLoopResult`."""
+        logs = result.logs
+        return cls(name, np.asarray(logs["time_s"]), np.asarray(logs["rpy_error_rad"]), dict(result.summary),
+                   dict(result.setup), None if "wind_wrench" not in logs else np.asarray(logs["wind_wrench"]),
+                   wall_time_s)
+
 
 def run_one(spec: RunSpec) -> RunSignals:
     """Simulate ``spec`` (health failures propagate as :class:`SimulationHealthError`)."""
@@ -63,10 +71,7 @@ def run_one(spec: RunSpec) -> RunSignals:
 
     t0 = time.perf_counter()
     r = simulate_closed_loop(spec.scenario, spec.maneuver, spec.config, controller_scenario=spec.controller_scenario)
-    logs = r.logs
-    return RunSignals(spec.name, np.asarray(logs["time_s"]), np.asarray(logs["rpy_error_rad"]), dict(r.summary),
-                      dict(r.setup), None if "wind_wrench" not in logs else np.asarray(logs["wind_wrench"]),
-                      time.perf_counter() - t0)
+    return RunSignals.from_result(spec.name, r, time.perf_counter() - t0)
 
 
 _FORKED_TASKS: list = []
