@@ -202,3 +202,21 @@ def test_short_control_study_writes_consistent_tables(tmp_path):
     law = {r["controller"]: r for r in margins if r["scenario"] == "paper_calibrated"}
     assert law["cascade"]["stable"] == "True" and law["inverse_dynamics"]["stable"] == "False"
     json.dumps(c)  # the summary is JSON-ready
+
+
+def test_closed_loop_metric_uses_the_design_scenario_for_gains_and_model(calibrated):
+    """A controller designed for the nominal mount flying a stiffer drawn mount: gains and model are the design's."""
+    from antenna_drake.closed_form import ClosedFormModel
+    from antenna_drake.control.simulate import simulate_closed_loop
+    from antenna_drake.paper.control_study import short_maneuver
+    from antenna_drake.uncertainty.metrics import closed_loop_metrics
+
+    drawn = dataclasses.replace(calibrated, legs=dataclasses.replace(
+        calibrated.legs, stiffness_n_per_m=1.3 * calibrated.legs.stiffness_n_per_m))
+    man = short_maneuver(0.2)
+    m = closed_loop_metrics(drawn, man, None, calibrated)
+    designed = simulate_closed_loop(drawn, man, SimulationConfig(), controller_scenario=calibrated).summary
+    tuned = simulate_closed_loop(drawn, man, SimulationConfig(), controller_model=ClosedFormModel(calibrated)).summary
+    assert m["max_tracking_error_deg"] == pytest.approx(designed["max_tracking_error_deg"], rel=1e-12)
+    # Gains derived from the drawn plant's modes instead (the old behaviour) fly differently.
+    assert abs(tuned["max_tracking_error_deg"] / designed["max_tracking_error_deg"] - 1) > 1e-3

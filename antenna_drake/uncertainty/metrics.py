@@ -213,24 +213,24 @@ class ReachableRangeMetric(StudyMetric):
 CLOSED_LOOP_COLUMNS = ("max_tracking_error_deg", "max_position_error_m", "max_actuator_force_n")
 
 
-def closed_loop_metrics(scenario, maneuver: str = "paper", duration_s: float | None = None,
-                        controller_scenario=None) -> dict[str, float]:
-    """Closed-loop metrics of the plant ``scenario`` flying ``maneuver``: the one place that runs the loop here.
+def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = None,
+                        controller_scenario=None, *, wind=None, sensors=None) -> dict[str, float]:
+    """Closed-loop metrics of the plant ``scenario`` flying ``maneuver`` (name or Maneuver): the one place that runs the loop here.
 
-    The controller's model is ``controller_scenario`` (default: the plant's
-    own, a perfect model). Today: :func:`antenna_drake.control.simulate.simulate_closed_loop`
-    with its default controller and no wind, reading its summary. (When the
-    control package provides a metrics function of a scenario, it replaces this body.)
+    ``simulate``'s default closed loop (series-elastic legs, sensors, the cascade controller) on the
+    plant ``scenario``. The controller is designed for ``controller_scenario`` (default: the plant
+    itself): its gains, derived from that scenario's modes, and its model both come from it, as for a
+    controller designed for the assumed values flying the drawn mechanism. ``wind``: a
+    :class:`~antenna_drake.config.wind.WindConfig` (default none); ``sensors``: a
+    :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). Reads the run's
+    summary (:func:`antenna_drake.analysis.runs.run_one`).
     """
-    from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
+    from antenna_drake.analysis.runs import RunSpec, run_one
+    from antenna_drake.config.run import SimulationConfig
+    from antenna_drake.config.sensors import SensorsConfig
 
-    model = None
-    if controller_scenario is not None:
-        from antenna_drake.closed_form import ClosedFormModel
-
-        model = ClosedFormModel(controller_scenario)
-    sm = simulate_closed_loop(scenario, maneuver, SimulationConfig(duration_s=duration_s),
-                              controller_model=model).summary
+    cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors)
+    sm = run_one(RunSpec("closed_loop_metrics", scenario, cfg, controller_scenario, maneuver)).summary
     return {"max_tracking_error_deg": float(sm["max_tracking_error_deg"]),
             "max_position_error_m": float(sm["max_position_error_m"]),
             "max_actuator_force_n": float(sm["max_actuator_force_n"])}
