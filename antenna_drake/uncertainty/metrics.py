@@ -215,7 +215,9 @@ CLOSED_LOOP_COLUMNS = ("max_tracking_error_deg", "max_position_error_m", "max_ac
 
 def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = None,
                         controller_scenario=None, *, wind=None, sensors=None) -> dict[str, float]:
-    """Closed-loop metrics of the plant ``scenario`` flying ``maneuver`` (name or Maneuver): the one place that runs the loop here.
+    """Closed-loop metrics of the plant ``scenario`` flying ``maneuver`` (a name or a Maneuver).
+
+    The one place that runs the loop here.
 
     ``simulate``'s default closed loop (series-elastic legs, sensors, the cascade controller) on the
     plant ``scenario``. The controller is designed for ``controller_scenario`` (default: the plant
