@@ -122,7 +122,8 @@ def _margins_table(rows) -> Table:
         "control_margins",
         "Closed-loop linear analysis on the series-elastic plant (antenna-drake loop): margins of the worst leg "
         "broken at its drive command",
-        ["scenario", "controller", "stable", "max abs(z)", "worst leg", "gain margin (dB)", "at (Hz)", "phase margin (deg)",
+        ["scenario", "controller", "stable", "max abs(z)", "worst leg", "gain margin (dB)", "at (Hz)",
+         "phase margin (deg)",
          "at (Hz)", "sensitivity peak (dB)", "lightest / unstable pole (Hz)", "its damping ratio",
          "first locked-actuator mode (Hz)", "pointing integral gain (1/s)"],
         rows,
@@ -273,7 +274,7 @@ def _envelope_tables(envelopes, loops, path, bound):
 
 
 def study_control(opt) -> Section:
-    """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant: see the module docstring."""
+    """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant (module docstring)."""
     from antenna_drake.analysis.envelope import validate, wind_envelope
     from antenna_drake.analysis.loop_response import build_path_loop
     from antenna_drake.analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
