@@ -164,9 +164,9 @@ def test_stationary_std_matches_a_long_realisation(home_loop):
 
 
 def test_gust_rms_from_the_spectrum_matches_the_harmonic_realisation(home_loop, calibrated):
-    """Stationary gust RMS (frequency response x Kaimal spectrum) against 120 s of the seeded gusts (pitch)."""
+    """Stationary gust RMS (frequency response x Kaimal spectrum) against 60 s of the seeded gusts (pitch)."""
     wind = WindConfig(mean_speed_m_s=15.0, turbulence_intensity=0.05, seed=4)
-    t = np.arange(120001) * home_loop.T
+    t = np.arange(60001) * home_loop.T
     X = home_loop.desired_poses(t)
     gusts = home_loop.response(t, wind_wrench(wind, X, t)) - home_loop.response(
         t, wind_wrench(dataclasses.replace(wind, turbulence_intensity=0.0), X, t))

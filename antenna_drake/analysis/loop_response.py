@@ -39,6 +39,8 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake import kinematics as kin
+
 #: Maneuver fractions at which the loop is linearised by default.
 DEFAULT_NODES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
@@ -115,7 +117,7 @@ class PathLoop:
         batch = np.ndim(given[0]) == 3
         K = np.shape(given[0])[2] if batch else 1
         w = None if wrench_W is None else np.asarray(wrench_W, float).reshape(N, 6, K)
-        v = None if sensor_errors is None else np.asarray(sensor_errors, float).reshape(N, 12, K)
+        v = None if sensor_errors is None else np.asarray(sensor_errors, float).reshape(N, self.B_n.shape[1], K)
         i, lam = self._segments(self.maneuver_fraction(t))
         last = len(self.nodes) - 1
         dA = self.A[np.minimum(np.arange(last + 1) + 1, last)] - self.A  # per node: A_{i+1} - A_i
@@ -151,9 +153,10 @@ def noise_input_matrix(loop) -> np.ndarray:
     layout of :meth:`DiscreteLoop.matrices`).
     """
     n_p, n_z, n_c = loop.sizes
-    B = np.zeros((n_p + n_z + n_c, 12))
-    r0 = n_p + (loop.latency - 1) * 12
-    B[r0:r0 + 12] = np.eye(12)
+    n_y = 2 * kin.NUM_LEGS  # encoders, then load cells
+    B = np.zeros((n_p + n_z + n_c, n_y))
+    r0 = n_p + (loop.latency - 1) * n_y
+    B[r0:r0 + n_y] = np.eye(n_y)
     return B
 
 
@@ -229,4 +232,4 @@ def sensor_error_std(sensors) -> np.ndarray:
     on = 1.0 if sensors.noise else 0.0
     enc = np.sqrt(on * e.noise_std_m**2 + e.resolution_m**2 / 12.0)
     cell = np.sqrt(on * lc.noise_std_n**2 + lc.resolution_n**2 / 12.0)
-    return np.r_[np.full(6, enc), np.full(6, cell)]
+    return np.r_[np.full(kin.NUM_LEGS, enc), np.full(kin.NUM_LEGS, cell)]

@@ -36,8 +36,11 @@ wrench on the desired path; split into the mean wind and the gusts) and the **se
 stationary RMS from the loop's covariance, and the maximum of an independent realisation). The servo
 and the model error enter through the feed-forward of the desired motion, which a regulator model about
 an operating point does not contain: simulation only. Where the simulated and linear wind terms differ,
-the difference (``wind_interaction``) is what the linear model leaves out: Coulomb friction (its
-stiction band), the wind's effect on the moving pose.
+the difference (``wind_interaction``) is what the linear model leaves out: the actuators' Coulomb
+friction, in its stiction band while the legs start from rest (measured, paper_calibrated, servo and
+wind runs without friction: the simulated wind term then agrees with the five-node loop to 0.3 % of
+its peak at every instant; with friction, in the budget's chain, they differ by up to 38 % of the
+peak at t = 0.07 s, 13 % after 0.1 s, while their maxima agree to 0.1 %; paper_10t: 14 % at 0.14 s).
 """
 
 from __future__ import annotations
@@ -194,8 +197,9 @@ class PointingBudget:
     measured_rms_deg: float
     # The envelope's prediction of the total: the simulated no-wind run plus the linear wind response.
     predicted_max_deg: float
-    # max |simulated wind term - linear wind term|.
+    # max |simulated wind term - linear wind term| and when it occurs, s.
     wind_interaction_max_deg: float
+    wind_interaction_time_s: float
     runs: dict
     path_loop: Any = None
 
@@ -228,6 +232,7 @@ class PointingBudget:
                 "sum_of_max_deg": self.sum_of_max_deg, "rss_of_max_deg": self.rss_of_max_deg,
                 "rss_of_rms_deg": self.rss_of_rms_deg, "predicted_max_deg": self.predicted_max_deg,
                 "wind_interaction_max_deg": self.wind_interaction_max_deg,
+                "wind_interaction_time_s": self.wind_interaction_time_s,
                 "wind_speed_m_s": self.setup.wind.mean_speed_m_s, "model_scale": self.setup.model_scale,
                 "stiffness_factor": self.setup.stiffness_factor}
 
@@ -280,7 +285,7 @@ def pointing_budget(scenario, setup: BudgetSetup | None = None, *, runs: dict | 
     std = sensor_error_std(st.sensors)
     noise_rms = float(np.degrees(stationary_std(path_loop.A[0], path_loop.B_n, path_loop.C_rpy, std)).max())
     rng = np.random.default_rng(st.sensors.seed)
-    lin_noise = np.degrees(path_loop.response(t, sensor_errors=rng.standard_normal((t.size, 12)) * std))
+    lin_noise = np.degrees(path_loop.response(t, sensor_errors=rng.standard_normal((t.size, std.size)) * std))
 
     def con(name, label, source, sig, lin=None, lin_source="", lin_rms=None):
         mx, rms = signal_stats(sig) if sig is not None else (math.nan, math.nan)
@@ -308,5 +313,7 @@ def pointing_budget(scenario, setup: BudgetSetup | None = None, *, runs: dict | 
     ]
     m_max, m_rms = signal_stats(e["total"])
     pred_max = signal_stats(e["no_wind"] + lin_wind)[0]
-    inter = float(np.max(np.abs(signals["wind"] - lin_wind)))
-    return PointingBudget(scenario.name, st, t, contributions, m_max, m_rms, pred_max, inter, r, path_loop)
+    gap = np.abs(signals["wind"] - lin_wind).max(axis=1)
+    k = int(np.argmax(gap))
+    return PointingBudget(scenario.name, st, t, contributions, m_max, m_rms, pred_max, float(gap[k]), float(t[k]), r,
+                          path_loop)

@@ -210,9 +210,13 @@ def _budget_table(budgets, bound) -> Table:
          lambda b: (b.rss_of_max_deg, b.rss_of_rms_deg))
     comb("no-wind run + linear wind", "the envelope's superposition at this wind", lambda b: (b.predicted_max_deg,
                                                                                            math.nan))
+    comb("wind term: simulation minus linear", "largest gap between the two signals (time in the note)",
+         lambda b: (b.wind_interaction_max_deg, math.nan))
     comb("measured total", "the requirement run (simulation)", lambda b: (b.measured_max_deg, b.measured_rms_deg))
     comb("requirement (given)", "the paper's bound", lambda b: (bound, math.nan))
     F = first.setup.stiffness_factor
+    gaps = "; ".join(f"t = {b.wind_interaction_time_s:.3g} s ({n})" for n, b in budgets.items())
+    early = all(b.wind_interaction_time_s < 0.15 * b.time_s[-1] for b in budgets.values())
     return Table(
         "pointing_budget",
         f"Pointing error budget of the requirement run (paper maneuver, wind {first.setup.wind.mean_speed_m_s:g} m/s, "
@@ -223,11 +227,15 @@ def _budget_table(budgets, bound) -> Table:
              f"+ wind); a sixth with leg and bushing stiffness x{F:g} (gains held) separates the structural "
              "deflection, the servo run's error being taken as linear in the compliance (assumed). The five signals "
              "add up to the total exactly; their maxima (over the run and the three rotations) and RMS values (worst "
-             "rotation) do not. Linear: the exact sampled loop frozen at five poses along the maneuver and "
+             f"rotation) do not. Linear: the exact sampled loop frozen at {len(first.setup.nodes)} poses along the "
+             "maneuver and "
              "interpolated, driven by the wind model's wrench (mean and gusts split) or by white reading errors of "
              "the sensors' noise and quantisation (quantisation as uniform white noise: assumed). The servo and the "
-             "model error enter through the feed-forward, which the linear loop does not contain. Assumed: as in the "
-             "tracking table.",
+             "model error enter through the feed-forward, which the linear loop does not contain. The simulated and "
+             f"linear wind terms differ most at {gaps}" + (
+                 ": early in the move, where the actuators start from rest and their Coulomb friction (left out of "
+                 "the linear loop) is in its stiction band (measured once for paper_calibrated: without friction the "
+                 "gap falls to 0.3 % of the peak)." if early else ".") + " Assumed: as in the tracking table.",
         digits=3)
 
 
