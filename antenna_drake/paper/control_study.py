@@ -192,7 +192,9 @@ def _budget_table(budgets, bound) -> Table:
     first = budgets[names[0]]
     rows = []
     for k, c in enumerate(first.contributions):
-        r = [c.label, c.source + (f"; linear: {c.linear_source}" if c.linear_source else "")]
+        how = [] if c.source == "linear only" else [c.source]
+        how += [f"linear: {c.linear_source}"] if c.linear_source else []
+        r = [c.label, "; ".join(how)]
         for n in names:
             d = budgets[n].contributions[k]
             r += [d.max_deg, d.rms_deg, d.linear_max_deg, d.linear_rms_deg]
@@ -244,7 +246,8 @@ def _envelope_tables(envelopes, loops, path, bound):
     for (name, ctrl), env in envelopes.items():
         idx = [int(np.argmin(np.abs(env.speeds_m_s - v))) for v in TABLE_SPEEDS]
         ex = env.exceeds_at_m_s
-        where = (f"{ex:.3g} m/s" if ex is not None else
+        where = ("exceeded already at 0 m/s (no wind)" if ex is not None and ex <= env.speeds_m_s[0] else
+                 f"{ex:.3g} m/s" if ex is not None else
                  f"not in 0-{env.speeds_m_s[-1]:g} m/s (V^2 extrapolation: >= {env.bound_speed_lower_estimate_m_s:.3g}"
                  " m/s)")
         rho, ones = path[(name, ctrl)].stability()
@@ -386,7 +389,9 @@ def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
         ex = env.exceeds_at_m_s
         v0, v1 = env.speeds_m_s[0], env.speeds_m_s[-1]
         parts.append(f"Envelope, {n}, {c}: {env.max_error_deg[0]:.3g} deg at {v0:g} m/s, {env.max_error_deg[-1]:.3g} "
-                     f"deg at {v1:g} m/s; " + (f"the bound is reached at {ex:.3g} m/s. " if ex is not None else
+                     f"deg at {v1:g} m/s; " + (
+                         "above the bound already without wind. " if ex is not None and ex <= v0 else
+                         f"the bound is reached at {ex:.3g} m/s. " if ex is not None else
                                               f"below the bound throughout (the V^2 extrapolation of the wind term "
                                               f"reaches it at no less than "
                                               f"{env.bound_speed_lower_estimate_m_s:.3g} m/s). "))
