@@ -13,23 +13,23 @@ import json
 import numpy as np
 import pytest
 
-from antenna_drake.analysis import loop as L
-from antenna_drake.analysis.envelope import gust_rms, steady_error, validate, wind_envelope
-from antenna_drake.analysis.loop_response import build_path_loop, sensor_error_std, stationary_std
-from antenna_drake.analysis.pointing_budget import (
-    BudgetSetup,
-    derived_gains,
-    ideal_sensors,
-    pointing_budget,
-    stiff_variant,
-)
-from antenna_drake.analysis.runs import RunSpec, run_all
 from antenna_drake.config.controllers import CascadeControllerConfig
 from antenna_drake.config.run import SimulationConfig
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
 from antenna_drake.control.simulate import scaled_model_scenario
 from antenna_drake.control.wind import wind_wrench
+from antenna_drake.loop_analysis import loop as L
+from antenna_drake.loop_analysis.envelope import gust_rms, steady_error, validate, wind_envelope
+from antenna_drake.loop_analysis.loop_response import build_path_loop, sensor_error_std, stationary_std
+from antenna_drake.loop_analysis.pointing_budget import (
+    BudgetSetup,
+    derived_gains,
+    ideal_sensors,
+    pointing_budget,
+    stiff_variant,
+)
+from antenna_drake.loop_analysis.runs import RunSpec, run_all
 from antenna_drake.scenario import load_scenario
 
 BOUND_DEG = 0.05  # the paper's +-0.05 deg (given)

@@ -5,20 +5,23 @@ controller's model 20 % heavy and sensor noise on, for paper_calibrated and pape
 maneuver against a steady 20 m/s wind (integral action, and the P-only figure beside it).
 """
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 from antenna_drake.closed_form import ClosedFormModel
-from antenna_drake.config.controllers import CascadeControllerConfig, WorkspaceControllerConfig
-from antenna_drake.config.wind import WindConfig
+from antenna_drake.config.controllers import WorkspaceControllerConfig
+from antenna_drake.config.run import load_run_config, shipped_run_names
 from antenna_drake.control.health import SimulationHealthError
-from antenna_drake.control.simulate import SimulationConfig, scaled_model_scenario, simulate_closed_loop
+from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop, simulate_run
 from antenna_drake.scenario import load_scenario
 
 PAPER_BOUND_DEG = 0.05  # the paper's +-0.05 deg (given)
 _cache: dict = {}
+# requirement: 20 m/s gusty wind, 20 % heavy model, noise on; hold: 3 s of steady 20 m/s wind
+RUN_FILES = {"requirement": "requirement_{name}", "hold_integral": "hold_wind20", "hold_p_only": "hold_wind20_p_only"}
 
 
 def _run(name, case):
@@ -26,13 +29,10 @@ def _run(name, case):
     if key in _cache:
         return _cache[key]
     s = load_scenario(name)
-    if case == "requirement":  # 20 m/s gusty wind, 20 % heavy model, noise on (defaults)
-        r = simulate_closed_loop(s, "paper", SimulationConfig(wind=WindConfig(mean_speed_m_s=20.0, seed=3)),
-                                 controller_scenario=scaled_model_scenario(s, 1.2))
-    elif case in ("hold_integral", "hold_p_only"):
-        cfg = CascadeControllerConfig(integral_action=case == "hold_integral")
-        r = simulate_closed_loop(s, "hold", SimulationConfig(
-            duration_s=3.0, controller=cfg, wind=WindConfig(mean_speed_m_s=20.0, turbulence_intensity=0.0)))
+    if case in RUN_FILES:  # the shipped run files, exactly as `simulate --config NAME` runs them
+        run = load_run_config(RUN_FILES[case].format(name=name))
+        assert run.scenario == name
+        r = simulate_run(run)
     elif case in ("legacy_nominal", "legacy_pd"):  # the first round's plant and idealised feedback
         law = "inverse_dynamics" if case == "legacy_nominal" else "pd_legs"
         r = simulate_closed_loop(s, "paper", SimulationConfig(leg_model="ideal_force", exact_state_feedback=True,
@@ -49,12 +49,40 @@ def test_paper_maneuver_in_20_m_s_wind_with_model_error_and_noise_meets_the_pape
     assert r.complete and s["leg_model"] == "series_elastic" and s["controller"] == "cascade"
     assert s["max_tracking_error_deg"] <= PAPER_BOUND_DEG
     assert not s["saturated"]
-    assert np.max(np.abs(r.logs["wind_wrench"][:, 0])) > 500.0  # the 20 m/s wind was acting
+    # The 20 m/s wind was acting: the logged force averages the steady (gust-free) force of the wind model
+    # along the logged poses within 25 % of its size (2 s of gusts average out only roughly: 13 % seen).
+    from antenna_drake.control.wind import wind_wrench
+
+    w = load_run_config(RUN_FILES["requirement"].format(name=name)).wind
+    steady = wind_wrench(dataclasses.replace(w, turbulence_intensity=0.0), r.logs["platform_pose"], r.logs["time_s"])
+    assert np.linalg.norm(steady[:, :3], axis=1).min() > 200.0
+    F_mean, F_steady = r.logs["wind_wrench"][:, :3].mean(axis=0), steady[:, :3].mean(axis=0)
+    assert np.linalg.norm(F_mean - F_steady) < 0.25 * np.linalg.norm(F_steady)
     # The slew really happened, measured on the true pose: final attitude within 0.05 deg of the target.
     np.testing.assert_allclose(np.degrees(r.logs["platform_pose"][-1, 3:] - r.logs["platform_pose"][0, 3:]),
                                [5, 10, 10], atol=0.05)
     # The sensors were noisy and delayed: the controller's estimate differs from the true pose.
     assert s["max_estimation_error_deg"] > 1e-3
+
+
+def test_every_shipped_run_file_is_run_by_a_requirement_test():
+    used = {RUN_FILES["requirement"].format(name=n) for n in ("paper_calibrated", "paper_10t")}
+    used |= {RUN_FILES["hold_integral"], RUN_FILES["hold_p_only"]}
+    assert set(shipped_run_names()) == used
+
+
+def test_cli_config_takes_a_shipped_run_by_name(tmp_path, capsys):
+    from antenna_drake.cli import main
+
+    out = tmp_path / "hold"
+    assert main(["simulate", "--config", "hold_wind20", "--duration", "0.05", "--out", str(out), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["controller"] == "cascade" and s["leg_model"] == "series_elastic"
+    meta = json.loads((out / "metadata.json").read_text())
+    assert "mean_speed_m_s: 20.0" in meta["run_config_yaml"] and "scenario: paper_calibrated" in meta["run_config_yaml"]
+    assert main(["simulate", "--config", "nosuch_run", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "no shipped run of that name" in err and "hold_wind20" in err and not (tmp_path / "x").exists()
 
 
 def test_integral_action_removes_the_steady_wind_offset():

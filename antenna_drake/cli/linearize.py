@@ -1,7 +1,7 @@
 """``antenna-drake linearize``: the state-space model at a pose, for MATLAB (``.mat``), numpy (``.npz``) or JSON.
 
 The open-loop plant (free or locked actuators) or, with ``--closed-loop``, the
-sampled loop with the controller; see :mod:`antenna_drake.analysis.linear_model`
+sampled loop with the controller; see :mod:`antenna_drake.loop_analysis.linear_model`
 for the signals. Nothing is computed before the arguments, the pose and the
 output path are checked.
 """
@@ -16,8 +16,8 @@ HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with -
 
 
 def add_arguments(parser):
-    from antenna_drake.analysis.linear_model import FORMATS
     from antenna_drake.config.controllers import controller_names
+    from antenna_drake.loop_analysis.linear_model import FORMATS
 
     add_scenario_argument(parser)
     for a in ("roll", "pitch", "yaw"):
@@ -40,7 +40,7 @@ def add_arguments(parser):
 
 def _check_replaceable(path) -> None:
     """An existing --out must be a model this command wrote (its description says so)."""
-    from antenna_drake.analysis.linear_model import load
+    from antenna_drake.loop_analysis.linear_model import load
 
     try:
         desc = str(load(path).get("description", ""))
@@ -55,10 +55,10 @@ def run(args) -> CommandResult:
     import numpy as np
 
     from antenna_drake import kinematics as kin
-    from antenna_drake.analysis import linear_model as lm
     from antenna_drake.cli.common import load_scenario_arg
     from antenna_drake.cli.outputs import claim_output_file
     from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.loop_analysis import linear_model as lm
 
     out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
     if out.exists():

@@ -43,9 +43,9 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
     from antenna_drake.cli.common import load_scenario_arg
     from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
 
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)

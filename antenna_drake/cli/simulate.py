@@ -67,9 +67,11 @@ def add_arguments(parser):
     from antenna_drake.config.scenario import LEG_MODELS
 
     add_scenario_argument(parser)
+    from antenna_drake.config.run import shipped_run_names
+
     parser.add_argument("--config", default=None, metavar="RUN.yaml",
-                        help="a run file (scenario, maneuver, controller, wind, sensors, simulator_config, health); "
-                             "flags override it")
+                        help="a run file (scenario, maneuver, controller, wind, sensors, simulator_config, health) "
+                             f"or a shipped run's name ({', '.join(shipped_run_names())}); flags override it")
     parser.add_argument("--maneuver", default=None, choices=list(MANEUVERS),
                         help="pointing maneuver (default: paper, the assumed 2 s roll/pitch/yaw slew)")
     parser.add_argument("--duration", type=finite_float("--duration", 0.0, 3600.0, lo_open=True), default=None,

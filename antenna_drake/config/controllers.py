@@ -3,7 +3,7 @@
 A run file chooses a controller with a YAML tag, as Drake's ``hardware_sim``
 chooses model drivers::
 
-    controller: !CascadeController
+    controller: !CascadeControllerConfig
       pointing_bandwidth_fraction: 0.1
 
 An untagged ``controller:`` mapping is the first alternative,

@@ -5,7 +5,7 @@ Like Drake's ``hardware_sim`` scenarios, a run file holds the whole run::
     scenario: paper_calibrated           # shipped name or path (relative to the run file)
     scenario_overrides: ["legs.stiffness_n_per_m=3e7"]
     maneuver: paper                       # or custom_maneuver: {...}
-    controller: !CascadeController
+    controller: !CascadeControllerConfig
       pointing_bandwidth_fraction: 0.05
     wind: {mean_speed_m_s: 20.0, turbulence_intensity: 0.15, direction_deg: 0.0}
     sensors: {noise: true, seed: 1}
@@ -212,9 +212,30 @@ def _split_controller(data: dict, source: str):
     return yaml_io.load_typed(cls, text, f"{source} (controller)")
 
 
-def load_run_config(path: str | Path, overrides=()) -> RunConfig:
-    """Load and validate a run file; a relative ``scenario`` path is taken relative to the file."""
+_RUNS_DIR = Path(__file__).resolve().parents[1] / "runs"
+
+
+def shipped_run_names() -> list[str]:
+    """Names of the run files shipped in :mod:`antenna_drake.runs` (``simulate --config NAME``)."""
+    return sorted(q.stem for q in _RUNS_DIR.glob("*.yaml"))
+
+
+def resolve_run_file(path: str | Path) -> Path:
+    """``path`` itself, or the shipped run file of that name when ``path`` is a bare name that is not a file."""
     p = Path(path)
+    text = str(path)
+    if p.suffix or "/" in text or p.exists():
+        return p
+    if text in shipped_run_names():
+        return _RUNS_DIR / f"{text}.yaml"
+    raise ConfigError(f"run file {text!r}: no such file and no shipped run of that name "
+                      f"(shipped: {', '.join(shipped_run_names())})")
+
+
+def load_run_config(path: str | Path, overrides=()) -> RunConfig:
+    """Load and validate a run file (a path, or a shipped run's name); a relative ``scenario`` path is taken
+    relative to the file."""
+    p = resolve_run_file(path)
     source = f"run file {p}"
     text = yaml_io.read_config_text(p, "run file")
     data = yaml_io.parse_mapping(text, source)

@@ -9,7 +9,7 @@ typed dataclasses:
   unreadable paths are refused with one line naming the path);
 * :func:`parse_mapping` parses YAML strictly: duplicate keys are errors,
   nesting is limited to :data:`MAX_DEPTH` levels and :data:`MAX_NODES`
-  nodes (aliases included), local tags (``!CascadeController``) are kept;
+  nodes (aliases included), local tags (``!CascadeControllerConfig``) are kept;
 * :func:`check_keys` rejects unknown keys with their full dotted path and the
   nearest known key, and a section that is not a mapping (``platform: ~``);
 * :func:`check_required` lists every missing required field at once;

@@ -9,8 +9,8 @@
 * the closed-loop margins of ``antenna-drake loop`` for paper_k1, paper_k2, paper_calibrated and
   paper_10t (cascade), the paper's law and the leg PD law on the same plant (stability from the poles),
   Bode and disturbance-response plots;
-* the pointing error budget (:mod:`antenna_drake.analysis.pointing_budget`) and the operating envelope
-  (:mod:`antenna_drake.analysis.envelope`) of each payload.
+* the pointing error budget (:mod:`antenna_drake.loop_analysis.pointing_budget`) and the operating envelope
+  (:mod:`antenna_drake.loop_analysis.envelope`) of each payload.
 
 The simulations go to ``opt.workers`` local processes while the linear analyses run here.
 """
@@ -33,7 +33,7 @@ PAYLOADS = ("paper_calibrated", "paper_10t")
 #: Laws shown on the series-elastic plant beside the cascade (stability from the loop only).
 OTHER_LAWS = ("inverse_dynamics", "pd_legs")
 #: Maneuver fractions of the frozen linear models in the study (1.2 % of the wind term's roll peak against
-#: 0.3 % with five: antenna_drake.analysis.loop_response).
+#: 0.3 % with five: antenna_drake.loop_analysis.loop_response).
 STUDY_NODES = (0.0, 0.5, 1.0)
 #: Speeds (m/s) printed in the envelope table.
 TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
@@ -58,11 +58,11 @@ def _p_only():
 
 def _run_specs(short: bool, setup):
     """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
-    from antenna_drake.analysis.pointing_budget import budget_runs
-    from antenna_drake.analysis.runs import RunSpec
     from antenna_drake.config.controllers import WorkspaceControllerConfig
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.control.simulate import scaled_model_scenario
+    from antenna_drake.loop_analysis.pointing_budget import budget_runs
+    from antenna_drake.loop_analysis.runs import RunSpec
     from antenna_drake.scenario import load_scenario
 
     payloads = PAYLOADS[:1] if short else PAYLOADS
@@ -86,8 +86,8 @@ def _run_specs(short: bool, setup):
 
 def loop_entry(name: str, law: str) -> dict:
     """Linear analysis of ``law`` on scenario ``name`` (as ``antenna-drake loop``): a table row and plot data."""
-    from antenna_drake.analysis import loop as L
     from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.loop_analysis import loop as L
     from antenna_drake.scenario import load_scenario
 
     cl, ctx, _ = L.build_loop_model(load_scenario(name), default_controller_config(law))
@@ -286,10 +286,10 @@ def _envelope_tables(envelopes, loops, path, bound):
 
 def study_control(opt) -> Section:
     """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant (module docstring)."""
-    from antenna_drake.analysis.envelope import validate, wind_envelope
-    from antenna_drake.analysis.loop_response import build_path_loop
-    from antenna_drake.analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
-    from antenna_drake.analysis.runs import run_batch
+    from antenna_drake.loop_analysis.envelope import validate, wind_envelope
+    from antenna_drake.loop_analysis.loop_response import build_path_loop
+    from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
+    from antenna_drake.loop_analysis.runs import run_batch
     from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
     from antenna_drake.plots import control as plots
     from antenna_drake.scenario import load_scenario

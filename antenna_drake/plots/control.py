@@ -77,7 +77,7 @@ def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
     """Roll, pitch and yaw pointing errors (deg) of several runs in columns. Returns the figure.
 
     ``signals``: objects with ``time_s`` (N,) and ``rpy_error_rad`` (N, 3)
-    (:class:`~antenna_drake.analysis.runs.RunSignals`); ``bound_deg`` draws +- the requirement.
+    (:class:`~antenna_drake.loop_analysis.runs.RunSignals`); ``bound_deg`` draws +- the requirement.
     """
     import matplotlib.pyplot as plt
 
@@ -101,7 +101,7 @@ def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
 def plot_loop_bode(bodes: dict, margins: dict | None = None):
     """Magnitude and phase of the broken leg loops L (one curve per label). Returns the figure.
 
-    ``bodes``: label -> :func:`antenna_drake.analysis.loop.bode_table` dict;
+    ``bodes``: label -> :func:`antenna_drake.loop_analysis.loop.bode_table` dict;
     ``margins``: label -> ``{"gain_margin_hz", "phase_margin_hz"}`` marks the crossovers.
     """
     import matplotlib.pyplot as plt
@@ -133,7 +133,7 @@ def plot_loop_bode(bodes: dict, margins: dict | None = None):
 def plot_disturbance_response(responses: dict):
     """Pointing error per newton of horizontal force at the centre of pressure against frequency. Returns the figure.
 
-    ``responses``: label -> :func:`antenna_drake.analysis.loop.disturbance_response` dict.
+    ``responses``: label -> :func:`antenna_drake.loop_analysis.loop.disturbance_response` dict.
     """
     import matplotlib.pyplot as plt
 
@@ -180,7 +180,7 @@ def plot_pointing_budget(budgets, bound_deg: float | None = None):
 def plot_envelope(envelopes, bound_deg: float | None = None):
     """Maximum pointing error against mean wind speed per payload and controller; dots: simulations.
 
-    ``envelopes``: :class:`~antenna_drake.analysis.envelope.Envelope` objects. Returns the figure.
+    ``envelopes``: :class:`~antenna_drake.loop_analysis.envelope.Envelope` objects. Returns the figure.
     """
     import matplotlib.pyplot as plt
 

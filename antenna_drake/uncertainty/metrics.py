@@ -226,11 +226,11 @@ def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = N
     controller designed for the assumed values flying the drawn mechanism. ``wind``: a
     :class:`~antenna_drake.config.wind.WindConfig` (default none); ``sensors``: a
     :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). Reads the run's
-    summary (:func:`antenna_drake.analysis.runs.run_one`).
+    summary (:func:`antenna_drake.loop_analysis.runs.run_one`).
     """
-    from antenna_drake.analysis.runs import RunSpec, run_one
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.config.sensors import SensorsConfig
+    from antenna_drake.loop_analysis.runs import RunSpec, run_one
 
     cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors)
     sm = run_one(RunSpec("closed_loop_metrics", scenario, cfg, controller_scenario, maneuver)).summary

@@ -32,7 +32,7 @@ output port                    size  meaning
 update is a pure function of (state, inputs, time), evaluated every control
 period and held (zero-order hold). It also gives their exact linearization
 about an operating point (central differences of the pure update, which is
-smooth there), used by :mod:`antenna_drake.analysis.loop`.
+smooth there), used by :mod:`antenna_drake.loop_analysis.loop`.
 """
 
 from __future__ import annotations

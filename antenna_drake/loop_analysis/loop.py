@@ -104,7 +104,7 @@ class DiscreteLoop:
 
 def _plant_linearization(closed_loop, root_context):
     """Continuous (A, B_u, B_w, C_y, C_pose) of plant + drives at the state in ``root_context``."""
-    from antenna_drake.analysis.linear_model import plant_linearization
+    from antenna_drake.loop_analysis.linearization import plant_linearization
 
     ap = closed_loop.plant
     pctx = ap.plant.GetMyContextFromRoot(root_context)

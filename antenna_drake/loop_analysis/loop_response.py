@@ -1,6 +1,6 @@
 """Time-domain responses of the sampled closed loop along a maneuver: wind and sensor-noise inputs.
 
-The exact sampled-loop model of :mod:`antenna_drake.analysis.loop` holds at one
+The exact sampled-loop model of :mod:`antenna_drake.loop_analysis.loop` holds at one
 pose. Along a slew the loop changes with the pose (leg directions, the
 Jacobian that maps the pointing integral to the legs): the response to a wind
 wrench at the end of the ``paper`` maneuver is several times the response at
@@ -56,7 +56,7 @@ class PathLoop:
     B_n : (n, 12) sensor-error input (encoders m, load cells N), the same at every node.
     C_rpy : (3, n) true roll, pitch, yaw deviation (rad).
     T : control period, s.
-    loops : the :class:`~antenna_drake.analysis.loop.DiscreteLoop` of each node.
+    loops : the :class:`~antenna_drake.loop_analysis.loop.DiscreteLoop` of each node.
     maneuver : the maneuver; home_pose : its start pose.
     gains : the controller's gains at the first node (derived or given).
     """
@@ -147,7 +147,7 @@ class PathLoop:
 
 
 def noise_input_matrix(loop) -> np.ndarray:
-    """B_n (n, 12) of a :class:`~antenna_drake.analysis.loop.DiscreteLoop`: errors on the sampled readings.
+    """B_n (n, 12) of a :class:`~antenna_drake.loop_analysis.loop.DiscreteLoop`: errors on the sampled readings.
 
     The readings enter the newest block of the sensor delay line (state
     layout of :meth:`DiscreteLoop.matrices`).
@@ -174,8 +174,8 @@ def build_path_loop(scenario, maneuver, controller=None, *, sensors=None, model_
     model_scale : the controller's platform/payload mass and inertia factor (its gains follow its model).
     nodes : maneuver fractions of the frozen models (one node: an LTI model at that pose).
     """
-    from antenna_drake.analysis.loop import build_loop_model, discrete_loop
     from antenna_drake.control.trajectory import get_maneuver
+    from antenna_drake.loop_analysis.loop import build_loop_model, discrete_loop
 
     man = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     nodes_a = np.asarray(sorted(float(v) for v in nodes))

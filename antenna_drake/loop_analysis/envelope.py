@@ -9,7 +9,7 @@ set of speeds. It is predicted by superposition::
 ``e_no_wind`` is one simulated run without wind (maneuver, model error, noise: nonlinear effects such
 as Coulomb friction included); ``e_wind`` is the wind model's wrench on the desired path at speed V
 (mean wind plus the same seeded gusts the simulation would draw) through the sampled loop frozen
-along the maneuver (:class:`~antenna_drake.analysis.loop_response.PathLoop`). The mean wind's wrench
+along the maneuver (:class:`~antenna_drake.loop_analysis.loop_response.PathLoop`). The mean wind's wrench
 scales with V^2 (dynamic pressure); the gusts' spectrum also changes shape with V (Kaimal: L/V).
 Time simulations at a few speeds check the superposition (:func:`validate`).
 
@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from antenna_drake.analysis.runs import RunSignals, signal_stats
+from antenna_drake.loop_analysis.runs import RunSignals, signal_stats
 
 #: Default speeds of the dense curve, m/s.
 DEFAULT_SPEEDS_M_S = tuple(float(v) for v in np.arange(0.0, 25.5, 1.0))
@@ -104,8 +104,8 @@ def gust_rms(loop, wind, speeds, X0, f_num: int = 400, axis: int | None = None) 
     wrench (``loop``: a DiscreteLoop), ``dW = 2 W_mean / V`` the quasi-steady wrench per m/s of
     longitudinal gust, ``S_u`` the wind model's longitudinal spectrum (one-sided).
     """
-    from antenna_drake.analysis.loop import frequency_response
     from antenna_drake.control.wind import kaimal_spectrum, wind_wrench
+    from antenna_drake.loop_analysis.loop import frequency_response
 
     A, B_w, _, C_pose, _ = loop.matrices()
     f = np.geomspace(wind.gust_min_frequency_hz, min(wind.gust_max_frequency_hz, 0.49 / loop.T), f_num)
@@ -146,7 +146,7 @@ def wind_envelope(path_loop, no_wind: RunSignals, wind, *, speeds=DEFAULT_SPEEDS
 
     Parameters
     ----------
-    path_loop : :class:`~antenna_drake.analysis.loop_response.PathLoop` of the run's controller and model.
+    path_loop : :class:`~antenna_drake.loop_analysis.loop_response.PathLoop` of the run's controller and model.
     no_wind : the simulated run without wind (same maneuver, model error, sensors).
     wind : WindConfig template (direction, turbulence, seed, aerodynamics); its speed is replaced.
     speeds : mean wind speeds, m/s.

@@ -30,7 +30,7 @@ of their maxima and RMS values, which do not add (their peaks fall at different 
 the table gives the sum of the maxima (a bound), their root sum of squares (independent
 contributions) and the root sum of squares of the RMS values beside the measured total.
 
-Linear predictions (:mod:`antenna_drake.analysis.loop_response`, the exact sampled loop frozen along the
+Linear predictions (:mod:`antenna_drake.loop_analysis.loop_response`, the exact sampled loop frozen along the
 maneuver) are given where the linear model contains the effect: the **wind** (driven by the wind model's
 wrench on the desired path; split into the mean wind and the gusts) and the **sensor noise** (its
 stationary RMS from the loop's covariance, and the maximum of an independent realisation). The servo
@@ -52,10 +52,10 @@ from typing import Any
 
 import numpy as np
 
-from antenna_drake.analysis.loop_response import DEFAULT_NODES, build_path_loop, sensor_error_std, stationary_std
-from antenna_drake.analysis.runs import RunSignals, RunSpec, run_all, signal_stats
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
+from antenna_drake.loop_analysis.loop_response import DEFAULT_NODES, build_path_loop, sensor_error_std, stationary_std
+from antenna_drake.loop_analysis.runs import RunSignals, RunSpec, run_all, signal_stats
 
 #: The chain of budget runs, in order.
 BUDGET_RUNS = ("servo", "servo_stiff", "model", "no_wind", "total")
