@@ -52,3 +52,71 @@ def test_old_import_paths_give_the_same_objects(old, new, names):
         assert getattr(o, name) is getattr(n, name), name
     with pytest.raises(AttributeError):
         _ = o.no_such_name
+
+
+def test_numpy_layers_load_no_drake_systems():
+    """Issue 11: kinematics, the closed form and the scenario configuration are numpy-only."""
+    code = ("import sys\nimport antenna_drake.kinematics, antenna_drake.closed_form, antenna_drake.scenario\n"
+            "print(','.join(sorted(k for k in sys.modules if k.startswith(('pydrake.systems', 'matplotlib')))))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == ""
+
+
+# Each package and the packages it must never import (directly or inside a function): the layer diagram of the
+# README from the bottom up. A lower layer importing an upper one would be a cycle in the making.
+FORBIDDEN_IMPORTS = {
+    "config": ("analysis", "control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
+    "analysis": ("control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
+    "control": ("loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
+    "loop_analysis": ("uncertainty", "paper", "plots", "cli"),
+    "sweep": ("paper", "plots", "cli"),
+    "uncertainty": ("paper", "plots", "cli"),
+    "paper": ("cli",),
+    "plots": ("paper", "cli"),
+}
+
+
+# Old import paths kept for users' scripts: re-exports only (checked below), exempt from the layer rule.
+SHIMS = ("antenna_drake/analysis/tables.py", "antenna_drake/control/plots.py")
+
+
+def test_old_import_path_shims_only_re_export():
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    for shim in SHIMS:
+        body = ast.parse((root / shim).read_text()).body
+        kinds = {type(n).__name__ for n in body[1:]}  # after the docstring
+        assert kinds <= {"ImportFrom", "Import", "Assign"}, (shim, kinds)
+        assert all(n.targets[0].id == "__all__" for n in body[1:] if isinstance(n, ast.Assign)), shim
+
+
+def _imported_antenna_modules(path):
+    import ast
+
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "antenna_drake":
+                yield from (f"antenna_drake.{a.name}" for a in node.names)
+            else:
+                yield node.module
+        elif isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN_IMPORTS))
+def test_no_package_imports_a_layer_above_it(package):
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "antenna_drake" / package
+    bad = []
+    for f in sorted(root.rglob("*.py")):
+        if str(f.relative_to(root.parents[1])) in SHIMS:
+            continue
+        for mod in _imported_antenna_modules(f):
+            parts = mod.split(".")
+            if parts[0] == "antenna_drake" and len(parts) > 1 and parts[1] in FORBIDDEN_IMPORTS[package]:
+                bad.append(f"{f.relative_to(root.parents[1])} imports {mod}")
+    assert not bad, bad

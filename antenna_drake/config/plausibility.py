@@ -13,7 +13,7 @@ the XML comment of the generated model. The run checks refuse a run that
 logs no sample after its start or more samples than fit in memory.
 
 Every check raises :class:`antenna_drake.config.validation.ConfigError` (the
-scenario's checks :class:`~antenna_drake.config.scenario.ScenarioError`)
+scenario's checks :class:`~antenna_drake.config.validation.ScenarioError`)
 naming the field and its allowed range, so the command line exits with
 status 2 before any work.
 
@@ -58,9 +58,7 @@ MAX_LOG_SAMPLES = 4_000_000
 
 
 def _error():
-    from antenna_drake.config.scenario import ScenarioError
-
-    return ScenarioError
+    return v.ScenarioError
 
 
 def check_name(value, field: str, error: type[v.ConfigError] = v.ConfigError) -> str:

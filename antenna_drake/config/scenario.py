@@ -34,7 +34,7 @@ from antenna_drake import kinematics as kin
 from antenna_drake.config import validation as v
 from antenna_drake.config import yaml_io
 from antenna_drake.config.controllers import ControllerConfigUnion
-from antenna_drake.config.validation import ConfigError, inertia_matrix
+from antenna_drake.config.validation import ConfigError, ScenarioError, inertia_matrix  # noqa: F401 (ScenarioError: its import path)
 from antenna_drake.config.yaml_io import required
 
 DEFAULT_SCENARIO = "paper_k1"
@@ -50,10 +50,6 @@ MAX_STIFFNESS_N_PER_M = 1.0e15
 MAX_DAMPING_N_S_PER_M = 1.0e12
 MAX_FORCE_N = 1.0e9
 MAX_GRAVITY_M_S2 = 100.0
-
-
-class ScenarioError(ConfigError):
-    """A scenario field outside its allowed range; the message names the field."""
 
 
 @dataclasses.dataclass

@@ -30,6 +30,10 @@ class ConfigError(ValueError):
     """A configuration value outside its allowed range; the message names the field."""
 
 
+class ScenarioError(ConfigError):
+    """A scenario field outside its allowed range; the message names the field."""
+
+
 def _unit(unit: str) -> str:
     return f" {unit}" if unit else ""
 
