@@ -159,14 +159,21 @@ def pose_error_one(X_d, X) -> np.ndarray:
     """:func:`pose_error` for one sample in float arithmetic (the controllers' per-step path), (6,)."""
     xd, yd, zd, rd, pd, wd = X_d.tolist() if isinstance(X_d, np.ndarray) else map(float, X_d)
     x, y, z, r, p, w = X.tolist() if isinstance(X, np.ndarray) else map(float, X)
-    a = rpy_to_rotation_one(rd, pd, wd)
-    b = rpy_to_rotation_one(r, p, w)
-    # E = R_d R^T: E[i][j] = sum_k R_d[i][k] R[j][k]
-    E = [[a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2] for j in range(3)]
-         for i in range(3)]
-    v0, v1, v2 = 0.5 * (E[2][1] - E[1][2]), 0.5 * (E[0][2] - E[2][0]), 0.5 * (E[1][0] - E[0][1])
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = rpy_to_rotation_one(rd, pd, wd)
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = rpy_to_rotation_one(r, p, w)
+    # E = R_d R^T: E_ij = sum_k R_d[i][k] R[j][k] (written out: the same sums, in the same order)
+    e00 = a0 * b0 + a1 * b1 + a2 * b2
+    e11 = a3 * b3 + a4 * b4 + a5 * b5
+    e22 = a6 * b6 + a7 * b7 + a8 * b8
+    e01 = a0 * b3 + a1 * b4 + a2 * b5
+    e02 = a0 * b6 + a1 * b7 + a2 * b8
+    e10 = a3 * b0 + a4 * b1 + a5 * b2
+    e12 = a3 * b6 + a4 * b7 + a5 * b8
+    e20 = a6 * b0 + a7 * b1 + a8 * b2
+    e21 = a6 * b3 + a7 * b4 + a8 * b5
+    v0, v1, v2 = 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
     s = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    angle = math.atan2(s, max(-1.0, min(1.0, 0.5 * (E[0][0] + E[1][1] + E[2][2] - 1.0))))
+    angle = math.atan2(s, max(-1.0, min(1.0, 0.5 * (e00 + e11 + e22 - 1.0))))
     k = angle / s if s > 1e-12 else 1.0 + s * s / 6.0
     return np.array([xd - x, yd - y, zd - z, v0 * k, v1 * k, v2 * k])
 

@@ -139,7 +139,7 @@ def table_breakdown(name: str) -> None:
         setattr(cls, attr, g)
 
     wrap(base.SampledController, "_do_update", "controller update (Python)")
-    wrap(sens.SensorSuite, "_update_channels", "sensor sampling (Python)")
+    wrap(sens.SensorSuite, "_update_group", "sensor sampling (Python)")
     wrap(health.HealthMonitor, "_publish", "health checks (Python)")
     try:
         s = load_scenario(name)

@@ -156,3 +156,30 @@ def test_batched_leg_reference_equals_the_single_pose_path(geometry):
         fd = np.column_stack([(pk.lengths(X[k] + h * e) - pk.lengths(X[k] - h * e)) / (2 * h) for e in np.eye(6)])
         np.testing.assert_allclose(Ad[k], fd, atol=1e-8)
     assert np.max(np.abs(ldot)) > 1e-2  # the maneuver moves the legs (the comparison is not of zeros)
+
+
+@pytest.mark.parametrize("latency", [1, 3])
+def test_fused_rate_groups_give_the_per_channel_readings(se_plant, latency):
+    """The events sample each rate's channels together; every reading equals the per-channel path's, bit for bit."""
+    ap = se_plant
+    x0, _ = _equilibrium_state(ap, ap.scenario.home_pose)
+    enc = EncoderConfig(latency_samples=latency)
+    sens = SensorSuite(ap, SensorsConfig(encoders=enc))
+    ctx = sens.CreateDefaultContext()
+    sens.GetInputPort("actuator_force").FixValue(ctx, np.zeros(6))
+    rng = np.random.default_rng(3)
+    for k in range(1500):  # crosses a noise block
+        x = x0 + rng.normal(0.0, 1e-5, x0.size)
+        sens.GetInputPort("plant_state").FixValue(ctx, x)
+        ctx.SetTime(k * 1e-3)
+        for group in sens._groups.values():
+            assert group.fused
+            fused, per_channel = sens.AllocateDiscreteVariables(), sens.AllocateDiscreteVariables()
+            for ds in (fused, per_channel):
+                for i in range(ctx.num_discrete_state_groups()):
+                    ds.get_mutable_vector(i).SetFromVector(ctx.get_discrete_state(i).get_value())
+            sens._update_group(ctx, fused, group)
+            sens._update_channels(ctx, per_channel, group.channels)
+            for ch in group.channels:
+                np.testing.assert_array_equal(fused.get_vector(ch.index).get_value(),
+                                              per_channel.get_vector(ch.index).get_value())

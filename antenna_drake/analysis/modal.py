@@ -448,14 +448,15 @@ def home_frequencies_hz(scenario) -> np.ndarray:
 
     What the closed loop derives its gains and structural damping from. The
     rigid loop does not depend on the bushings, the leg dampers, the name or
-    the controller section, so those are left out of the memo's key (a
-    scenario's YAML); at most 64 mechanisms are kept.
+    the controller section, so those are left out of the memo's key (the
+    scenario's dataclass ``repr``: every field, floats to the last bit, about
+    50 times cheaper than its YAML); at most 64 mechanisms are kept.
     """
     import dataclasses
 
-    from antenna_drake.config.scenario import BushingParams, scenario_to_yaml
+    from antenna_drake.config.scenario import BushingParams
 
-    key = scenario_to_yaml(dataclasses.replace(
+    key = repr(dataclasses.replace(
         scenario, name="", description="", controller=None, bushing=BushingParams(),
         legs=dataclasses.replace(scenario.legs, damping_n_s_per_m=0.0)))
     f = _HOME_FREQUENCIES.get(key)

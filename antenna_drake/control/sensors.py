@@ -56,11 +56,17 @@ class NoiseStream:
         if not self.enabled:
             return np.zeros(self._width)
         b, i = divmod(int(k), _BLOCK)
+        return self.block(b)[i]
+
+    def block(self, b: int) -> np.ndarray:
+        """Samples ``b * _BLOCK`` to ``(b + 1) * _BLOCK - 1`` as a (_BLOCK, width) array (zeros when disabled)."""
+        if not self.enabled:
+            return np.zeros((_BLOCK, self._width))
         if b != self._block:
             rng = np.random.default_rng([self._seed, self._id, b])
             self._values = rng.standard_normal((_BLOCK, self._width)) * self._std
             self._block = b
-        return self._values[i]
+        return self._values
 
 
 def _quantise(x: np.ndarray, step) -> np.ndarray:
@@ -85,8 +91,47 @@ class _Channel:
         if self.noise.enabled:
             v = v + self.noise(k)
         if self.all_quantised:
-            return np.round(v * self.inv_step) * self.step
+            return np.rint(v * self.inv_step) * self.step  # = np.round(., 0), half to even
         return _quantise(v, self.step)
+
+
+class _ChannelGroup:
+    """The channels of one sample rate, sampled together: one noise row, one quantisation for all.
+
+    Elementwise the same arithmetic as :meth:`_Channel.reading` on each channel (a test holds the
+    samples equal); used when every channel quantises every entry.
+    """
+
+    def __init__(self, channels):
+        self.channels = tuple(channels)
+        self.period_s = self.channels[0].period_s
+        self.fused = all(ch.all_quantised for ch in self.channels)
+        self.noisy = any(ch.noise.enabled for ch in self.channels)
+        self.step = np.concatenate([ch.step for ch in self.channels])
+        self.inv_step = np.concatenate([ch.inv_step for ch in self.channels])
+        bounds = np.r_[0, np.cumsum([ch.width for ch in self.channels])]
+        self.slices = [(ch, int(a), int(b)) for ch, a, b in zip(self.channels, bounds[:-1], bounds[1:])]
+        self._block, self._noise = -1, np.zeros((0, int(bounds[-1])))
+        self._buffer = np.zeros(int(bounds[-1]))
+
+    def noise_row(self, k: int) -> np.ndarray:
+        b, i = divmod(k, _BLOCK)
+        if b != self._block:
+            self._noise = np.hstack([ch.noise.block(b) for ch in self.channels])
+            self._block = b
+        return self._noise[i]
+
+    def readings(self, x, context, t: float) -> np.ndarray:
+        """The quantised, noisy readings of every channel, concatenated (fused groups only)."""
+        k = int(math.floor(t / self.period_s + 0.5))
+        v = self._buffer  # reused: the caller copies the readings into the discrete state
+        for ch, a, b in self.slices:
+            v[a:b] = ch.measure(x, context)
+        if self.noisy:
+            np.add(v, self.noise_row(k), out=v)
+        np.multiply(v, self.inv_step, out=v)
+        np.rint(v, out=v)  # what np.round does for decimals=0 (half to even), without its Python wrapper
+        return np.multiply(v, self.step, out=v)
 
 
 class SensorSuite(LeafSystem):
@@ -146,9 +191,11 @@ class SensorSuite(LeafSystem):
             ch = _Channel(i, n, int(cfg.latency_samples), cfg.sample_period_s, fn, step, stream)
             self._channels[name] = ch
             by_period.setdefault(float(cfg.sample_period_s), []).append(ch)
+        self._groups: dict[float, _ChannelGroup] = {}
         for period, chans in by_period.items():  # one event (one Python call) per sample rate
+            group = self._groups[period] = _ChannelGroup(chans)
             self.DeclarePeriodicDiscreteUpdateEvent(
-                period, 0.0, lambda ctx, ds, chans=tuple(chans): self._update_channels(ctx, ds, chans))
+                period, 0.0, lambda ctx, ds, group=group: self._update_group(ctx, ds, group))
 
     @property
     def config(self) -> SensorsConfig:
@@ -199,6 +246,19 @@ class SensorSuite(LeafSystem):
                 old = context.get_discrete_state(ch.index).get_value()
                 r = np.concatenate([old[ch.width:], r])
             discrete_state.get_mutable_vector(ch.index).SetFromVector(r)
+
+    def _update_group(self, context, discrete_state, group: _ChannelGroup) -> None:
+        """Sample every channel of one rate (the periodic event); the same readings as :meth:`_update_channels`."""
+        if not group.fused:
+            self._update_channels(context, discrete_state, group.channels)
+            return
+        r = group.readings(self._state.Eval(context), context, context.get_time())
+        for ch, a, b in group.slices:
+            if ch.latency > 1:  # oldest reading first: the output is the reading of latency_samples ago
+                old = context.get_discrete_state(ch.index).get_value()
+                discrete_state.set_value(ch.index, np.concatenate([old[ch.width:], r[a:b]]))
+            else:
+                discrete_state.set_value(ch.index, r[a:b])  # copies (about 2 us less than SetFromVector)
 
     def _update(self, context, discrete_state, name: str):
         """Sample one sensor now (the events sample every sensor of a rate at once)."""

@@ -179,9 +179,9 @@ class SampledController(LeafSystem):
     def _do_update(self, context, discrete_state):
         x = context.get_discrete_state(self._xi).get_value()
         x_next = self.update(np.array(x), self.read_inputs(context), context.get_time())
-        discrete_state.get_mutable_vector(self._xi).SetFromVector(x_next)
+        discrete_state.set_value(self._xi, x_next)  # set_value copies, with less overhead than SetFromVector
         for gi, sl in self._mirrors:
-            discrete_state.get_mutable_vector(gi).SetFromVector(x_next[sl])
+            discrete_state.set_value(gi, x_next[sl])
 
     def set_state(self, context, x) -> None:
         """Write the controller state into its (sub)context."""

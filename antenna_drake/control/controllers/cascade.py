@@ -40,7 +40,6 @@ from antenna_drake.control.controllers.base import ControllerContext, SampledCon
 from antenna_drake.control.estimation import (
     PoseKinematics,
     cross_rows,
-    estimate_leg_lengths,
     leg_acceleration,
     leg_reference_batch,
 )
@@ -160,7 +159,7 @@ class CascadeController(SampledController):
         l_enc, f_lc = u["encoder_leg_lengths"], u["load_cell_forces"]
         f_ff, J_d, A_inv, x_ff, v_ff, u_ff = self._reference(u["desired_pose"], u["desired_twist"],
                                                               u["desired_acceleration"], t)
-        X_est = self._estimate(estimate_leg_lengths(l_enc, f_lc, self._k), x[12:18], A_inv)
+        X_est = self._estimate(l_enc - f_lc / self._k, x[12:18], A_inv)  # estimate_leg_lengths, inlined
         n_line = 30 + 6 * self._delay
         line = x[30:n_line]  # desired poses of the last L periods, oldest first
         eta = x[18:24] + (self.ki * T) * pose_error_one(line[:6], X_est)
