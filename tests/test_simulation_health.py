@@ -349,3 +349,22 @@ def test_monitor_single_sample_deflection_matches_batched_formula(scenario, rng)
         np.testing.assert_allclose(mon.bushing_deflections(q), bushing_deflections_from_state(ap, q),
                                    rtol=0, atol=1e-15)
         assert np.linalg.norm(mon.bushing_deflections(q), axis=1).max() > 1e-5  # the perturbation shows
+
+
+def test_monitor_fast_deflection_check_matches_the_arrays(scenario, rng):
+    """The per-check path in floats gives the largest bushing deflection of bushing_deflections (to rounding)."""
+    from antenna_drake import kinematics as kin
+    from antenna_drake.closed_form import ClosedFormModel
+    from antenna_drake.control.diagram import build_closed_loop
+    from antenna_drake.control.health import HealthMonitor
+    from antenna_drake.control.trajectory import get_maneuver
+
+    cl = build_closed_loop(scenario, get_maneuver("paper"), ClosedFormModel(scenario))
+    mon = HealthMonitor(cl.plant, HealthLimits())
+    ap = cl.plant
+    for X in kin.sample_workspace_poses(ap.geometry, 5, rng):
+        q = ap.assembled_positions(X) + rng.normal(size=ap.plant.num_positions()) * 1e-3
+        worst = np.linalg.norm(mon.bushing_deflections(q), axis=1).max()
+        assert abs(mon._largest_bushing_deflection(q.tolist()) - worst) <= 1e-15 + 1e-12 * worst
+        q[3] = np.nan
+        assert np.isnan(mon._largest_bushing_deflection(q.tolist()))

@@ -57,9 +57,11 @@ and the simulated 1e9 N/m bushing (the nominal paper maneuver reaches about
 from __future__ import annotations
 
 import dataclasses
+import math
 import signal
 import threading
 from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
@@ -192,6 +194,16 @@ class HealthMonitor(LeafSystem):
         self._i_spring = np.asarray(ap.leg_q_index).copy() if ap.series_elastic else None
         self._i_speed = self._nq + np.asarray(ap.actuator_v_index) if ap.series_elastic else None
         self._p_WA = np.asarray(ap.geometry.p_WA)
+        # The per-check path in Python floats (see _largest_bushing_deflection): indices and constants as lists.
+        self._legs_py: list[tuple[Any, ...]] = [
+            (int(i0), int(i1), int(il), int(ia) if ap.series_elastic else None, float(h), *map(float, R.ravel()),
+             *map(float, a), *map(float, b))
+            for i0, i1, il, ia, h, R, a, b in zip(
+                self._iu0, self._iu1, ap.leg_q_index, ap.actuator_q_index if ap.series_elastic else ap.leg_q_index,
+                ap.home_lengths_m, self._R_WF, self._p_WA, np.asarray(ap.geometry.p_PB, float))]
+        self._i_platform_py = [int(i) for i in self._i_platform]
+        self._i_spring_py = [] if self._i_spring is None else [int(i) for i in self._i_spring]
+        self._i_speed_py = [] if self._i_speed is None else [int(i) for i in self._i_speed]
         from antenna_drake.control.estimation import PoseKinematics
 
         self._pk = PoseKinematics(ap.geometry)
@@ -242,6 +254,27 @@ class HealthMonitor(LeafSystem):
         d = p_upper - (X[:3] + (R_WP @ self._p_PB_T).T)
         return (d, s_W) if with_axes else d
 
+    def _largest_bushing_deflection(self, q: list) -> float:
+        """max_i |d_i| for the positions ``q`` as a list of floats: :meth:`bushing_deflections` per leg in float
+        arithmetic (several times faster for one sample; a test holds them equal to rounding)."""
+        x, y, z, ro, pi, ya = (q[i] for i in self._i_platform_py)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rpy_to_rotation_one(ro, pi, ya)
+        worst = 0.0
+        for i0, i1, il, ia, h, f00, f01, f02, f10, f11, f12, f20, f21, f22, ax, ay, az, bx, by, bz in self._legs_py:
+            a, b = q[i0], q[i1]
+            c1 = math.cos(b)
+            sx, sy, sz = math.sin(b), -math.sin(a) * c1, math.cos(a) * c1
+            L = h + (q[il] + q[ia] if ia is not None else q[il])
+            dx = ax + L * (f00 * sx + f01 * sy + f02 * sz) - (x + r00 * bx + r01 * by + r02 * bz)
+            dy = ay + L * (f10 * sx + f11 * sy + f12 * sz) - (y + r10 * bx + r11 * by + r12 * bz)
+            dz = az + L * (f20 * sx + f21 * sy + f22 * sz) - (z + r20 * bx + r21 * by + r22 * bz)
+            d2 = dx * dx + dy * dy + dz * dz
+            if d2 > worst:
+                worst = d2
+            elif d2 != d2:  # NaN: let the array path decide
+                return math.nan
+        return math.sqrt(worst)
+
     def _publish(self, context):
         if self.failure is not None:
             return EventStatus.ReachedTermination(self, self.failure.message)
@@ -261,7 +294,9 @@ class HealthMonitor(LeafSystem):
         status = self._check_saturation(t, command)
         if status is not None:
             return status
-        if not np.all(np.isfinite(x)):
+        # A finite sum means every entry is finite (an infinite or NaN entry makes the sum non-finite);
+        # only a non-finite sum (or an overflow) needs the entrywise test.
+        if not math.isfinite(sum(x.tolist())) and not np.all(np.isfinite(x)):
             bad = np.flatnonzero(~np.isfinite(x))
             return self._fail("non_finite_state", t, None, None,
                               f"non_finite_state: plant state is not finite at t = {t:.6g} s ({bad.size} of "
@@ -277,7 +312,8 @@ class HealthMonitor(LeafSystem):
         tmax = self._limits.max_saturation_time_s
         if tmax is None:
             return None
-        if float(np.max(np.abs(command))) <= self.force_limit_n:
+        c = command.tolist()
+        if max(map(abs, c)) <= self.force_limit_n and math.isfinite(sum(c)):  # = np.max(np.abs(command)) <= limit
             self._sat_since = None
             return None
         if self._sat_since is None:
@@ -292,6 +328,14 @@ class HealthMonitor(LeafSystem):
         return None
 
     def _check_deflections(self, t, x, q):
+        # Fast path: the largest values in float arithmetic; the arrays below only when a limit may be crossed
+        # (they give the failure's leg and value as always).
+        xl = x.tolist()  # q is x[:nq]
+        if self._largest_bushing_deflection(xl) <= self.max_bushing_deflection_m and (
+                not self._i_spring_py or (
+                    max([abs(xl[i]) for i in self._i_spring_py]) <= self.max_spring_deflection_m
+                    and max([abs(xl[i]) for i in self._i_speed_py]) <= self.max_actuator_speed_m_s)):
+            return None
         dv = self.bushing_deflections(q)
         d = np.sqrt(np.einsum("ij,ij->i", dv, dv))
         k = int(np.argmax(d))

@@ -164,6 +164,8 @@ class SensorSuite(LeafSystem):
             self._i_spring_q = np.asarray(ap.leg_q_index).copy()
             self._i_spring_v = nq + np.asarray(ap.leg_v_index)
         self._force = self.DeclareVectorInputPort("actuator_force", kin.NUM_LEGS)
+        # roll, pitch, yaw of the platform, then its angular velocity (world), in the state [q, v]
+        self._i_rate = np.r_[np.asarray(ap.platform_q_index)[3:], nq + np.asarray(ap.platform_v_index)[3:]]
         noise = config.noise
         enc, lc, imu = config.encoders, config.load_cells, config.imu
         self._sensors: dict[str, tuple[Any, Any, Any, NoiseStream]] = {
@@ -218,9 +220,8 @@ class SensorSuite(LeafSystem):
         return np.array([X[3], X[4]])  # R_WP^T e_z = [-sin p, sin r cos p, cos r cos p]: exactly roll, pitch
 
     def _measure_rate(self, x, context):
-        X = x[self._ap.platform_q_index]
-        w_W = x[self._nq:][self._ap.platform_v_index[3:]]
-        return np.array(rpy_to_rotation_one(float(X[3]), float(X[4]), float(X[5]))).reshape(3, 3).T @ w_W
+        i = self._i_rate
+        return np.array(rpy_to_rotation_one(float(x[i[0]]), float(x[i[1]]), float(x[i[2]]))).reshape(3, 3).T @ x[i[3:]]
 
     def true_values(self, plant_state: np.ndarray, actuator_force=None, context=None) -> dict:
         """The noiseless, unquantised, undelayed readings for one plant state (for tests and initialisation)."""

@@ -124,6 +124,25 @@ def make_context(scenario, model, control_period_s: float, series_elastic: bool,
     )
 
 
+class LazyInputs(dict):
+    """name -> value of the connected input ports, each port evaluated when first read (a dict otherwise).
+
+    For controllers that read some inputs only sometimes (:attr:`SampledController.LAZY_INPUTS`); an
+    unconnected name raises ``KeyError`` as in the plain dict. ``in``, ``len`` and iteration see only the
+    inputs read so far.
+    """
+
+    __slots__ = ("_ports", "_context")
+
+    def __init__(self, ports: dict, context):
+        super().__init__()
+        self._ports, self._context = ports, context
+
+    def __missing__(self, name):
+        value = self[name] = self._ports[name].Eval(self._context)
+        return value
+
+
 class SampledController(LeafSystem):
     """A controller whose update is a pure function, evaluated every period and held.
 
@@ -134,6 +153,8 @@ class SampledController(LeafSystem):
 
     INPUTS: tuple[str, ...] = ()
     STATE_SIZE: int = 6
+    #: read_inputs returns a :class:`LazyInputs` (ports evaluated on first read) instead of a dict of all.
+    LAZY_INPUTS: bool = False
 
     def __init__(self, context: ControllerContext, name: str):
         super().__init__()
@@ -142,6 +163,7 @@ class SampledController(LeafSystem):
         self.period_s = float(context.control_period_s)
         self._inputs = {n: self.DeclareVectorInputPort(n, INPUT_PORTS[n]) for n in self.INPUTS}
         self._connected: list | None = None
+        self._connected_ports: dict = {}
         self._xi = self.DeclareDiscreteState(int(self.STATE_SIZE))
         # Outputs are copies of slices of the state in groups of their own, so that Drake serves them
         # without calling Python (DeclareStateOutputPort).
@@ -174,6 +196,9 @@ class SampledController(LeafSystem):
         """The connected inputs by name (which ports are connected is fixed once the diagram is built)."""
         if self._connected is None:
             self._connected = [(n, p) for n, p in self._inputs.items() if p.HasValue(context)]
+            self._connected_ports = dict(self._connected)
+        if self.LAZY_INPUTS:
+            return LazyInputs(self._connected_ports, context)
         return {n: p.Eval(context) for n, p in self._connected}
 
     def _do_update(self, context, discrete_state):

@@ -53,6 +53,7 @@ class CascadeController(SampledController):
     """See the module docstring; ports per :mod:`antenna_drake.control.controllers.base`."""
 
     INPUTS = ("desired_pose", "desired_twist", "desired_acceleration", "encoder_leg_lengths", "load_cell_forces")
+    LAZY_INPUTS = True  # the desired twist and acceleration are read only when the table does not apply
     BASE_STATE_SIZE = 30
 
     def __init__(self, config: CascadeControllerConfig, context: ControllerContext):
@@ -140,14 +141,19 @@ class CascadeController(SampledController):
 
     def _reference(self, X_d, V_d, A_d, t: float):
         """The tabulated reference when the ports carry the known maneuver's sample (else computed)."""
+        return self._reference_of({"desired_pose": X_d, "desired_twist": V_d, "desired_acceleration": A_d}, t)
+
+    def _reference_of(self, u, t: float):
+        """:meth:`_reference` of the inputs ``u``, reading the desired twist and acceleration only when needed."""
+        X_d = u["desired_pose"]
         tab = self._table
         if tab is not None:
             rows = tab[0]
             k = min(int(round(t / self.period_s)), len(rows) - 1)
             if (all(abs(a - b) < 1e-12 for a, b in zip(rows[k], X_d.tolist()))
-                    and (k < len(rows) - 1 or not np.any(V_d))):
+                    and (k < len(rows) - 1 or not np.any(u["desired_twist"]))):
                 return [col[k] for col in tab[1]]
-        return self._reference_direct(X_d, V_d, A_d)
+        return self._reference_direct(X_d, u["desired_twist"], u["desired_acceleration"])
 
     def _estimate(self, l_est, X_prev, A_inv):
         """Forward kinematics by chord iterations with the reference's dl/dX (smooth in the readings)."""
@@ -157,8 +163,7 @@ class CascadeController(SampledController):
     def update(self, x, u, t):
         T = self.period_s
         l_enc, f_lc = u["encoder_leg_lengths"], u["load_cell_forces"]
-        f_ff, J_d, A_inv, x_ff, v_ff, u_ff = self._reference(u["desired_pose"], u["desired_twist"],
-                                                              u["desired_acceleration"], t)
+        f_ff, J_d, A_inv, x_ff, v_ff, u_ff = self._reference_of(u, t)
         X_est = self._estimate(l_enc - f_lc / self._k, x[12:18], A_inv)  # estimate_leg_lengths, inlined
         n_line = 30 + 6 * self._delay
         line = x[30:n_line]  # desired poses of the last L periods, oldest first
