@@ -246,12 +246,11 @@ def _add_model(parser: Parser, scenario: Scenario, series_elastic: bool):
     """Parse the scenario's model (the committed file when it describes the scenario); returns (model, source)."""
     url = scenario.model.sdf_url
     if url in (sdf_model.DEFAULT_SDF_URL, sdf_model.SERIES_ELASTIC_SDF_URL) or not url:
-        shipped_ok = (sdf_model.matches_default_series_elastic_sdf(scenario) if series_elastic
-                      else sdf_model.matches_default_sdf(scenario)) if url else False
-        if shipped_ok:
+        generated = sdf_model.generate_sdf(scenario, series_elastic)  # once: compared, and parsed if it differs
+        if url and sdf_model.matches_committed_sdf(generated, series_elastic):
             url = sdf_model.SERIES_ELASTIC_SDF_URL if series_elastic else sdf_model.DEFAULT_SDF_URL
         else:
-            (model,) = parser.AddModelsFromString(sdf_model.generate_sdf(scenario, series_elastic), "sdf")
+            (model,) = parser.AddModelsFromString(generated, "sdf")
             return model, "generated from scenario"
     elif series_elastic:
         raise ScenarioError(f"model.sdf_url = '{url}': a model file of your own describes locked actuators; "

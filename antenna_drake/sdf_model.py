@@ -56,11 +56,16 @@ def default_sdf_path() -> Path:
 
 def matches_default_sdf(scenario: Scenario) -> bool:
     """True when the committed ``sdf/antenna_6ups.sdf`` is exactly the model generated from ``scenario``."""
+    return matches_committed_sdf(generate_sdf(scenario), series_elastic=False)
+
+
+def matches_committed_sdf(generated: str, series_elastic: bool) -> bool:
+    """True when the committed model file (series-elastic or not) equals ``generated`` (header comments aside)."""
     try:
-        committed = default_sdf_path().read_text()
+        committed = (default_series_elastic_sdf_path() if series_elastic else default_sdf_path()).read_text()
     except OSError:
         return False
-    return _body(committed) == _body(generate_sdf(scenario))
+    return _body(committed) == _body(generated)
 
 
 def _body(text: str) -> str:
@@ -239,11 +244,7 @@ def default_series_elastic_sdf_path() -> Path:
 
 def matches_default_series_elastic_sdf(scenario: Scenario) -> bool:
     """True when ``sdf/antenna_6ups_series_elastic.sdf`` is the series-elastic model of ``scenario``."""
-    try:
-        committed = default_series_elastic_sdf_path().read_text()
-    except OSError:
-        return False
-    return _body(committed) == _body(generate_sdf(scenario, series_elastic=True))
+    return matches_committed_sdf(generate_sdf(scenario, series_elastic=True), series_elastic=True)
 
 
 def write_sdf(scenario: Scenario, path: str | Path, series_elastic: bool = False) -> Path:

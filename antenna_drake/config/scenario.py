@@ -257,13 +257,23 @@ class Scenario:
 
     # ------------------------------------------------------------------
     def geometry(self) -> kin.Geometry:
-        """The kinematic data of this scenario (validated)."""
-        validate_scenario(self)
+        """The kinematic data of this scenario (validated; a scenario equal to one validated before, field by
+        field as its ``repr`` shows, is not validated again)."""
+        key = repr(self)
+        if key not in _VALIDATED:
+            validate_scenario(self)
+            if len(_VALIDATED) >= 64:
+                _VALIDATED.pop(next(iter(_VALIDATED)))
+            _VALIDATED[key] = None
         return _geometry_unchecked(self)
 
     @property
     def home_pose(self) -> np.ndarray:
         return np.array([0.0, 0.0, self.home_height_m, 0.0, 0.0, 0.0])
+
+
+#: ``repr`` of the scenarios that passed :func:`validate_scenario` (a pure function of the fields), at most 64.
+_VALIDATED: dict[str, None] = {}
 
 
 # ----------------------------------------------------------------------
