@@ -29,6 +29,7 @@ leg length and the load cells the applied actuator force (input
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -113,6 +114,11 @@ class _ChannelGroup:
         self.slices = [(ch, int(a), int(b)) for ch, a, b in zip(self.channels, bounds[:-1], bounds[1:])]
         self._block, self._noise = -1, np.zeros((0, int(bounds[-1])))
         self._buffer = np.zeros(int(bounds[-1]))
+        # Optional float path (set by SensorSuite when every channel's true value is affine in the state):
+        # measure_floats(x as a list) -> the true values as a list of floats, same arithmetic as the measures.
+        self.measure_floats: Callable[[list], list] | None = None
+        self._noise_rows: list = []
+        self._step_list, self._inv_step_list = self.step.tolist(), self.inv_step.tolist()
 
     def noise_row(self, k: int) -> np.ndarray:
         b, i = divmod(k, _BLOCK)
@@ -120,6 +126,22 @@ class _ChannelGroup:
             self._noise = np.hstack([ch.noise.block(b) for ch in self.channels])
             self._block = b
         return self._noise[i]
+
+    def readings_floats(self, x, t: float) -> np.ndarray:
+        """:meth:`readings` in float arithmetic (``measure_floats`` set): the same values, fewer numpy calls.
+
+        Elementwise the same IEEE operations (``round`` and ``np.rint`` both round half to even, exactly).
+        """
+        k = int(math.floor(t / self.period_s + 0.5))
+        assert self.measure_floats is not None
+        v = self.measure_floats(x.tolist())
+        if self.noisy:
+            b, i = divmod(k, _BLOCK)
+            if b != self._block:
+                self.noise_row(k)
+                self._noise_rows = self._noise.tolist()
+            v = [a + n for a, n in zip(v, self._noise_rows[i])]
+        return np.array([round(a * r) * h for a, r, h in zip(v, self._inv_step_list, self._step_list)])
 
     def readings(self, x, context, t: float) -> np.ndarray:
         """The quantised, noisy readings of every channel, concatenated (fused groups only)."""
@@ -196,8 +218,31 @@ class SensorSuite(LeafSystem):
         self._groups: dict[float, _ChannelGroup] = {}
         for period, chans in by_period.items():  # one event (one Python call) per sample rate
             group = self._groups[period] = _ChannelGroup(chans)
+            group.measure_floats = self._float_measure(chans)
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period, 0.0, lambda ctx, ds, group=group: self._update_group(ctx, ds, group))
+
+    def _float_measure(self, channels):
+        """measure_floats for a group of encoders and load cells of series-elastic legs (else None)."""
+        fns = [ch.measure for ch in channels]
+        if not self._ap.series_elastic or any(
+                f != self._measure_encoders and f != self._measure_load_cells for f in fns):
+            return None
+        home = [float(h) for h in self._ap.home_lengths_m]
+        i_act = [int(i) for i in self._i_actuator]
+        i_q, i_v = [int(i) for i in self._i_spring_q], [int(i) for i in self._i_spring_v]
+        nk, c = -self._k, self._c
+        parts = [("e" if f == self._measure_encoders else "l") for f in fns]
+
+        def measure(x: list) -> list:
+            out: list = []
+            for part in parts:
+                if part == "e":  # = home_lengths_m + x[actuator]
+                    out += [h + x[i] for h, i in zip(home, i_act)]
+                else:  # = -k x[spring q] - c x[spring v]
+                    out += [nk * x[i] - c * x[j] for i, j in zip(i_q, i_v)]
+            return out
+        return measure
 
     @property
     def config(self) -> SensorsConfig:
@@ -253,7 +298,10 @@ class SensorSuite(LeafSystem):
         if not group.fused:
             self._update_channels(context, discrete_state, group.channels)
             return
-        r = group.readings(self._state.Eval(context), context, context.get_time())
+        if group.measure_floats is not None:
+            r = group.readings_floats(self._state.Eval(context), context.get_time())
+        else:
+            r = group.readings(self._state.Eval(context), context, context.get_time())
         for ch, a, b in group.slices:
             if ch.latency > 1:  # oldest reading first: the output is the reading of latency_samples ago
                 old = context.get_discrete_state(ch.index).get_value()
