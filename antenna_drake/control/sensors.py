@@ -29,6 +29,7 @@ leg length and the load cells the applied actuator force (input
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -56,11 +57,17 @@ class NoiseStream:
         if not self.enabled:
             return np.zeros(self._width)
         b, i = divmod(int(k), _BLOCK)
+        return self.block(b)[i]
+
+    def block(self, b: int) -> np.ndarray:
+        """Samples ``b * _BLOCK`` to ``(b + 1) * _BLOCK - 1`` as a (_BLOCK, width) array (zeros when disabled)."""
+        if not self.enabled:
+            return np.zeros((_BLOCK, self._width))
         if b != self._block:
             rng = np.random.default_rng([self._seed, self._id, b])
             self._values = rng.standard_normal((_BLOCK, self._width)) * self._std
             self._block = b
-        return self._values[i]
+        return self._values
 
 
 def _quantise(x: np.ndarray, step) -> np.ndarray:
@@ -85,8 +92,68 @@ class _Channel:
         if self.noise.enabled:
             v = v + self.noise(k)
         if self.all_quantised:
-            return np.round(v * self.inv_step) * self.step
+            return np.rint(v * self.inv_step) * self.step  # = np.round(., 0), half to even
         return _quantise(v, self.step)
+
+
+class _ChannelGroup:
+    """The channels of one sample rate, sampled together: one noise row, one quantisation for all.
+
+    Elementwise the same arithmetic as :meth:`_Channel.reading` on each channel (a test holds the
+    samples equal); used when every channel quantises every entry.
+    """
+
+    def __init__(self, channels):
+        self.channels = tuple(channels)
+        self.period_s = self.channels[0].period_s
+        self.fused = all(ch.all_quantised for ch in self.channels)
+        self.noisy = any(ch.noise.enabled for ch in self.channels)
+        self.step = np.concatenate([ch.step for ch in self.channels])
+        self.inv_step = np.concatenate([ch.inv_step for ch in self.channels])
+        bounds = np.r_[0, np.cumsum([ch.width for ch in self.channels])]
+        self.slices = [(ch, int(a), int(b)) for ch, a, b in zip(self.channels, bounds[:-1], bounds[1:])]
+        self._block, self._noise = -1, np.zeros((0, int(bounds[-1])))
+        self._buffer = np.zeros(int(bounds[-1]))
+        # Optional float path (set by SensorSuite when every channel's true value is affine in the state):
+        # measure_floats(x as a list) -> the true values as a list of floats, same arithmetic as the measures.
+        self.measure_floats: Callable[[list], list] | None = None
+        self._noise_rows: list = []
+        self._step_list, self._inv_step_list = self.step.tolist(), self.inv_step.tolist()
+
+    def noise_row(self, k: int) -> np.ndarray:
+        b, i = divmod(k, _BLOCK)
+        if b != self._block:
+            self._noise = np.hstack([ch.noise.block(b) for ch in self.channels])
+            self._block = b
+        return self._noise[i]
+
+    def readings_floats(self, x, t: float) -> np.ndarray:
+        """:meth:`readings` in float arithmetic (``measure_floats`` set): the same values, fewer numpy calls.
+
+        Elementwise the same IEEE operations (``round`` and ``np.rint`` both round half to even, exactly).
+        """
+        k = int(math.floor(t / self.period_s + 0.5))
+        assert self.measure_floats is not None
+        v = self.measure_floats(x.tolist())
+        if self.noisy:
+            b, i = divmod(k, _BLOCK)
+            if b != self._block:
+                self.noise_row(k)
+                self._noise_rows = self._noise.tolist()
+            v = [a + n for a, n in zip(v, self._noise_rows[i])]
+        return np.array([round(a * r) * h for a, r, h in zip(v, self._inv_step_list, self._step_list)])
+
+    def readings(self, x, context, t: float) -> np.ndarray:
+        """The quantised, noisy readings of every channel, concatenated (fused groups only)."""
+        k = int(math.floor(t / self.period_s + 0.5))
+        v = self._buffer  # reused: the caller copies the readings into the discrete state
+        for ch, a, b in self.slices:
+            v[a:b] = ch.measure(x, context)
+        if self.noisy:
+            np.add(v, self.noise_row(k), out=v)
+        np.multiply(v, self.inv_step, out=v)
+        np.rint(v, out=v)  # what np.round does for decimals=0 (half to even), without its Python wrapper
+        return np.multiply(v, self.step, out=v)
 
 
 class SensorSuite(LeafSystem):
@@ -119,6 +186,8 @@ class SensorSuite(LeafSystem):
             self._i_spring_q = np.asarray(ap.leg_q_index).copy()
             self._i_spring_v = nq + np.asarray(ap.leg_v_index)
         self._force = self.DeclareVectorInputPort("actuator_force", kin.NUM_LEGS)
+        # roll, pitch, yaw of the platform, then its angular velocity (world), in the state [q, v]
+        self._i_rate = np.r_[np.asarray(ap.platform_q_index)[3:], nq + np.asarray(ap.platform_v_index)[3:]]
         noise = config.noise
         enc, lc, imu = config.encoders, config.load_cells, config.imu
         self._sensors: dict[str, tuple[Any, Any, Any, NoiseStream]] = {
@@ -146,9 +215,34 @@ class SensorSuite(LeafSystem):
             ch = _Channel(i, n, int(cfg.latency_samples), cfg.sample_period_s, fn, step, stream)
             self._channels[name] = ch
             by_period.setdefault(float(cfg.sample_period_s), []).append(ch)
+        self._groups: dict[float, _ChannelGroup] = {}
         for period, chans in by_period.items():  # one event (one Python call) per sample rate
+            group = self._groups[period] = _ChannelGroup(chans)
+            group.measure_floats = self._float_measure(chans)
             self.DeclarePeriodicDiscreteUpdateEvent(
-                period, 0.0, lambda ctx, ds, chans=tuple(chans): self._update_channels(ctx, ds, chans))
+                period, 0.0, lambda ctx, ds, group=group: self._update_group(ctx, ds, group))
+
+    def _float_measure(self, channels):
+        """measure_floats for a group of encoders and load cells of series-elastic legs (else None)."""
+        fns = [ch.measure for ch in channels]
+        if not self._ap.series_elastic or any(
+                f != self._measure_encoders and f != self._measure_load_cells for f in fns):
+            return None
+        home = [float(h) for h in self._ap.home_lengths_m]
+        i_act = [int(i) for i in self._i_actuator]
+        i_q, i_v = [int(i) for i in self._i_spring_q], [int(i) for i in self._i_spring_v]
+        nk, c = -self._k, self._c
+        parts = [("e" if f == self._measure_encoders else "l") for f in fns]
+
+        def measure(x: list) -> list:
+            out: list = []
+            for part in parts:
+                if part == "e":  # = home_lengths_m + x[actuator]
+                    out += [h + x[i] for h, i in zip(home, i_act)]
+                else:  # = -k x[spring q] - c x[spring v]
+                    out += [nk * x[i] - c * x[j] for i, j in zip(i_q, i_v)]
+            return out
+        return measure
 
     @property
     def config(self) -> SensorsConfig:
@@ -171,9 +265,8 @@ class SensorSuite(LeafSystem):
         return np.array([X[3], X[4]])  # R_WP^T e_z = [-sin p, sin r cos p, cos r cos p]: exactly roll, pitch
 
     def _measure_rate(self, x, context):
-        X = x[self._ap.platform_q_index]
-        w_W = x[self._nq:][self._ap.platform_v_index[3:]]
-        return np.array(rpy_to_rotation_one(float(X[3]), float(X[4]), float(X[5]))).reshape(3, 3).T @ w_W
+        i = self._i_rate
+        return np.array(rpy_to_rotation_one(float(x[i[0]]), float(x[i[1]]), float(x[i[2]]))).reshape(3, 3).T @ x[i[3:]]
 
     def true_values(self, plant_state: np.ndarray, actuator_force=None, context=None) -> dict:
         """The noiseless, unquantised, undelayed readings for one plant state (for tests and initialisation)."""
@@ -199,6 +292,22 @@ class SensorSuite(LeafSystem):
                 old = context.get_discrete_state(ch.index).get_value()
                 r = np.concatenate([old[ch.width:], r])
             discrete_state.get_mutable_vector(ch.index).SetFromVector(r)
+
+    def _update_group(self, context, discrete_state, group: _ChannelGroup) -> None:
+        """Sample every channel of one rate (the periodic event); the same readings as :meth:`_update_channels`."""
+        if not group.fused:
+            self._update_channels(context, discrete_state, group.channels)
+            return
+        if group.measure_floats is not None:
+            r = group.readings_floats(self._state.Eval(context), context.get_time())
+        else:
+            r = group.readings(self._state.Eval(context), context, context.get_time())
+        for ch, a, b in group.slices:
+            if ch.latency > 1:  # oldest reading first: the output is the reading of latency_samples ago
+                old = context.get_discrete_state(ch.index).get_value()
+                discrete_state.set_value(ch.index, np.concatenate([old[ch.width:], r[a:b]]))
+            else:
+                discrete_state.set_value(ch.index, r[a:b])  # copies (about 2 us less than SetFromVector)
 
     def _update(self, context, discrete_state, name: str):
         """Sample one sensor now (the events sample every sensor of a rate at once)."""
