@@ -26,7 +26,7 @@ def add_arguments(parser):
     parser.add_argument("--closed-loop", action="store_true",
                         help="the sampled closed loop with --controller (discrete, Ts = control period) "
                              "instead of the open-loop plant")
-    parser.add_argument("--controller", default="cascade", choices=controller_names(), metavar="NAME",
+    parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
                         help="controller of --closed-loop (default cascade): " + ", ".join(controller_names()))
     parser.add_argument("--actuators", choices=("free", "locked"), default=None,
                         help="open loop: free drives (series-elastic legs, the closed loop's plant) or locked "
@@ -63,6 +63,11 @@ def run(args) -> CommandResult:
     out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
     if out.exists():
         _check_replaceable(out)
+    if args.controller is not None and not args.closed_loop:
+        raise UsageError(f"--controller {args.controller} applies to --closed-loop only (the open-loop plant has no "
+                         "controller); add --closed-loop or leave --controller out")
+    if args.controller is None:
+        args.controller = "cascade"
     if args.closed_loop and args.actuators == "locked":
         raise UsageError("--closed-loop with --actuators locked: the closed loop drives the actuators; "
                          "leave --actuators out (the loop's plant has free, series-elastic drives)")

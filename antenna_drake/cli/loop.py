@@ -73,8 +73,9 @@ def run(args) -> CommandResult:
         d = r["disturbance_response"]
         rows = ["frequency_hz,loop_magnitude_db,loop_phase_deg,pointing_error_deg_per_n,position_error_m_per_n"]
         for i, fi in enumerate(f):
-            rows.append(f"{fi!r},{b['magnitude_db'][i]!r},{b['phase_deg'][i]!r},"
-                        f"{d['max_rotation_error_deg_per_n'][i]!r},{d['position_error_m_per_n'][i]!r}")
+            cells = (fi, b["magnitude_db"][i], b["phase_deg"][i], d["max_rotation_error_deg_per_n"][i],
+                     d["position_error_m_per_n"][i])
+            rows.append(",".join(repr(float(x)) if math.isfinite(float(x)) else "" for x in cells))
         write_output_file(out, f"{TABLE_MARKER}--scenario {scenario.name} --controller {args.controller}: "
                                f"worst leg {r['worst_leg']} broken at its drive command\n" + "\n".join(rows) + "\n")
         files["bode_csv"] = str(out)
