@@ -32,3 +32,40 @@ def test_linearize_controller_without_closed_loop_is_refused(tmp_path):
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
     assert "--controller pd_legs applies to --closed-loop only" in r.stderr
     assert not out.exists()
+
+
+def test_run_yaml_of_a_relative_scenario_reruns_bit_identically_from_another_folder(tmp_path):
+    import json
+    from pathlib import Path
+
+    import numpy as np
+
+    import antenna_drake
+
+    src = Path(antenna_drake.__file__).parent / "scenarios" / "paper_k1.yaml"
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "mine.yaml").write_text(src.read_text().replace("name: paper_k1", "name: mine", 1))
+    first = tmp_path / "first"
+    r = run_cli("simulate", "--scenario", "mine.yaml", "--maneuver", "hold", "--duration", "0.02", "--no-sensor-noise",
+                "--out", str(first), cwd=sub)
+    assert r.returncode == 0, r.stderr
+    run_yaml = json.loads((first / "metadata.json").read_text())["run_config_yaml"]
+    assert f"scenario: {sub / 'mine.yaml'}" in run_yaml
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "rerun.yaml").write_text(run_yaml)
+    r = run_cli("simulate", "--config", "rerun.yaml", "--out", "again", cwd=other)
+    assert r.returncode == 0, r.stderr
+    a, b = np.load(first / "closed_loop.npz"), np.load(other / "again" / "closed_loop.npz")
+    assert sorted(a.files) == sorted(b.files)
+    for k in a.files:
+        np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_run_yaml_keeps_a_shipped_scenario_name(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "o"
+    assert main(["simulate", "--config", "hold_wind20", "--duration", "0.01", "--out", str(out)]) == 0
+    assert "\nscenario: paper_calibrated\n" in json.loads((out / "metadata.json").read_text())["run_config_yaml"]

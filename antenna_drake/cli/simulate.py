@@ -225,10 +225,21 @@ def resolve_run(args):
     check_scenario_overrides(run.scenario_overrides)
     scenario = load_scenario(run.scenario, run.scenario_overrides)
     check_scenario(scenario)
+    run.scenario = _absolute_scenario_path(run.scenario)  # the recorded run reruns from any folder
     if run.controller is None:  # record the controller the run will use (metadata reruns it exactly)
         run.controller = scenario.controller or default_controller_config(
             "inverse_dynamics" if run.exact_state_feedback else "cascade")
     return run, scenario
+
+
+def _absolute_scenario_path(name_or_path: str) -> str:
+    """A shipped scenario's name unchanged; a scenario file as an absolute path (metadata.json's run YAML)."""
+    from antenna_drake.config.scenario import resolve_scenario_path, scenario_dir
+
+    path = resolve_scenario_path(name_or_path)
+    if path.stem == name_or_path and path.parent == scenario_dir():
+        return name_or_path
+    return str(path.absolute())
 
 
 def run(args) -> CommandResult:
