@@ -69,3 +69,13 @@ def test_run_yaml_keeps_a_shipped_scenario_name(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["simulate", "--config", "hold_wind20", "--duration", "0.01", "--out", str(out)]) == 0
     assert "\nscenario: paper_calibrated\n" in json.loads((out / "metadata.json").read_text())["run_config_yaml"]
+
+
+def test_set_controller_typo_names_the_key_as_given(tmp_path):
+    out = tmp_path / "o"
+    r = run_cli("simulate", "--config", "hold_wind20", "--duration", "0.01", "--out", str(out),
+                "--set", "controller.pointing_bandwith_fraction=0.05")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "--set controller.pointing_bandwith_fraction=0.05: unknown key 'controller.pointing_bandwith_fraction'; " \
+           "did you mean 'controller.pointing_bandwidth_fraction'? (section 'controller' accepts:" in r.stderr
+    assert not out.exists()

@@ -265,7 +265,7 @@ def apply_run_override(run: RunConfig, item: str) -> RunConfig:
             from antenna_drake.config.controllers import default_controller_config
 
             ctrl = default_controller_config("cascade")
-        text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl))
+        text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
         return dataclasses.replace(run, controller=yaml_io.load_typed(type(ctrl), text, f"--set {item}",
                                                                        defaults=ctrl))
     ctrl = run.controller

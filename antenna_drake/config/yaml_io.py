@@ -380,15 +380,22 @@ def split_override(item: str) -> tuple[list[str], str]:
     return parts, value.strip()
 
 
-def override_text(item: str, schema) -> str:
-    """The nested YAML document that sets one dotted key (validated against ``schema``)."""
+def override_text(item: str, schema, section: str = "") -> str:
+    """The nested YAML document that sets one dotted key (validated against ``schema``).
+
+    ``section``: the dotted path of ``schema`` in the whole document (e.g. ``controller``), so that a
+    message names the key as the user wrote it (``--set controller.KEY=...``).
+    """
     parts, value = split_override(item)
+    outer = section.split(".") if section else []
+    if section:
+        item = f"{section}.{item}"
     t = schema
     for depth, name in enumerate(parts):
         names = field_names(t) if t is not None and is_struct(t) else []
         if name not in names:
-            where = ".".join(parts[: depth + 1])
-            prefix = ".".join(parts[:depth])
+            where = ".".join(outer + parts[: depth + 1])
+            prefix = ".".join(outer + parts[:depth])
             close = difflib.get_close_matches(name, names, n=1)
             hint = f"; did you mean '{(prefix + '.') if prefix else ''}{close[0]}'?" if close else ""
             section = f"section '{prefix}'" if prefix else "the top level"
