@@ -79,3 +79,14 @@ def test_set_controller_typo_names_the_key_as_given(tmp_path):
     assert "--set controller.pointing_bandwith_fraction=0.05: unknown key 'controller.pointing_bandwith_fraction'; " \
            "did you mean 'controller.pointing_bandwidth_fraction'? (section 'controller' accepts:" in r.stderr
     assert not out.exists()
+
+
+def test_closed_stdout_is_a_usage_error_before_any_work(tmp_path):
+    out = tmp_path / "o"
+    r = subprocess.run(["sh", "-c", 'exec 1>&-; exec "$0" "$@"', sys.executable, "-m", "antenna_drake.cli",
+                        "simulate", "--maneuver", "hold", "--duration", "0.01", "--out", str(out)],
+                       stderr=subprocess.PIPE, text=True)
+    assert r.returncode == 2
+    assert r.stderr == ("antenna-drake simulate: error: standard output is closed; give the command somewhere to "
+                        "write (e.g. >/dev/null)\n")
+    assert not out.exists()

@@ -96,6 +96,10 @@ def _run(argv: list[str] | None, guard) -> int:
     from antenna_drake.cli.outputs import release_output_claims
     from antenna_drake.signals import signals_held
 
+    if sys.stdout is None:  # started with stdout closed (``>&-``): say so before any work, not after it
+        from antenna_drake.cli.common import UsageError
+
+        raise UsageError("standard output is closed; give the command somewhere to write (e.g. >/dev/null)")
     args = make_parser().parse_args(argv)
     guard.command = args.command
     guard.debug = guard.debug or bool(getattr(args, "debug", False))
