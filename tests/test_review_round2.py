@@ -90,3 +90,15 @@ def test_closed_stdout_is_a_usage_error_before_any_work(tmp_path):
     assert r.stderr == ("antenna-drake simulate: error: standard output is closed; give the command somewhere to "
                         "write (e.g. >/dev/null)\n")
     assert not out.exists()
+
+
+def test_fk_tolerance_with_the_check_off_is_refused(tmp_path, capsys):
+    for flag, why in (("--no-fk-check", "--fk-tolerance-m 0.001 has no effect with --no-fk-check"),
+                      ("--fast", "--fk-tolerance-m 0.001 has no effect with --fast (the fast mode has no "
+                                 "forward-kinematics check)")):
+        out = tmp_path / flag.strip("-")
+        code = main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--fk-tolerance-m", "1e-3", flag,
+                     "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2 and why in err and err.count("\n") == 1
+        assert not out.exists()

@@ -207,6 +207,10 @@ def resolve_run(args):
         run.plots = args.plots
     if args.fast:
         run.mode = "fast"
+    if args.fk_tolerance_m is not None and (not run.health.check_forward_kinematics or run.mode == "fast"):
+        why = ("--fast (the fast mode has no forward-kinematics check)" if run.mode == "fast" else
+               "--no-fk-check" if args.no_fk_check else "the run file's health.check_forward_kinematics: false")
+        raise UsageError(f"--fk-tolerance-m {args.fk_tolerance_m:g} has no effect with {why}; give one of them")
     scenario_sets = list(run.scenario_overrides)
     run_keys = _run_keys()
     for item in getattr(args, "overrides", []) or []:
