@@ -102,3 +102,13 @@ def test_fk_tolerance_with_the_check_off_is_refused(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and why in err and err.count("\n") == 1
         assert not out.exists()
+
+
+def test_controller_flag_naming_the_run_files_controller_keeps_its_settings(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "o"
+    assert main(["simulate", "--config", "hold_wind20_p_only", "--duration", "0.01", "--controller", "cascade",
+                 "--out", str(out)]) == 0
+    run_yaml = json.loads((out / "metadata.json").read_text())["run_config_yaml"]
+    assert "  integral_action: false\n" in run_yaml and "# controller name: cascade" in run_yaml

@@ -151,7 +151,7 @@ def _seed(option: str):
 
 def resolve_run(args):
     """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
-    from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.config.controllers import controller_name_of, default_controller_config
     from antenna_drake.config.run import RunConfig, apply_run_override, load_run_config
     from antenna_drake.config.wind import WindConfig
 
@@ -166,8 +166,8 @@ def resolve_run(args):
     if args.controller is not None and args.law is not None and args.controller != args.law:
         raise UsageError(f"--controller {args.controller} and --law {args.law} name different controllers; give one")
     name = args.controller or args.law
-    if name is not None:
-        run.controller = default_controller_config(name)
+    if name is not None and (run.controller is None or controller_name_of(run.controller) != name):
+        run.controller = default_controller_config(name)  # the same controller as the run file's keeps its settings
     if args.leg_model is not None:
         run.leg_model = args.leg_model
     if args.exact_state:
