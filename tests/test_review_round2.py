@@ -112,3 +112,15 @@ def test_controller_flag_naming_the_run_files_controller_keeps_its_settings(tmp_
                  "--out", str(out)]) == 0
     run_yaml = json.loads((out / "metadata.json").read_text())["run_config_yaml"]
     assert "  integral_action: false\n" in run_yaml and "# controller name: cascade" in run_yaml
+
+
+def test_untagged_controller_section_says_how_to_tag_it(tmp_path):
+    run = tmp_path / "run.yaml"
+    run.write_text("maneuver: hold\nduration_s: 0.01\ncontroller: {pointing_bandwidth_fraction: 0.05}\n")
+    out = tmp_path / "o"
+    r = run_cli("simulate", "--config", str(run), "--out", str(out))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+    assert "controller: an untagged section is the inverse_dynamics controller's; tag it to choose another " \
+           "(!CascadeControllerConfig, !WorkspaceControllerConfig)" in r.stderr
+    assert "unknown key 'controller.pointing_bandwidth_fraction'" in r.stderr
+    assert not out.exists()

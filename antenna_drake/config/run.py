@@ -212,6 +212,23 @@ def _split_controller(data: dict, source: str):
     return yaml_io.load_typed(cls, text, f"{source} (controller)")
 
 
+def _check_untagged_controller(node) -> None:
+    """An untagged controller section is the workspace controller's: say how to choose another one."""
+    if node is None or getattr(node, "tag", ""):
+        return
+    from antenna_drake.config.controllers import WorkspaceControllerConfig, controller_names, default_controller_config
+
+    try:
+        if not isinstance(node, dict):
+            raise ConfigError(f"controller must be a mapping; got {type(node).__name__} {node!r}")
+        yaml_io.check_keys(dict(node), WorkspaceControllerConfig, "controller.")
+    except ConfigError as e:
+        tags = ", ".join(sorted({f"!{type(default_controller_config(n)).__name__}" for n in controller_names()}))
+        raise ConfigError(f"controller: an untagged section is the {controller_name_of(WorkspaceControllerConfig())} "
+                          f"controller's; tag it to choose another ({tags}), e.g. controller: "
+                          f"!CascadeControllerConfig {{integral_action: false}}; {e}") from None
+
+
 _RUNS_DIR = Path(__file__).resolve().parents[1] / "runs"
 
 
@@ -239,6 +256,7 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
     source = f"run file {p}"
     text = yaml_io.read_config_text(p, "run file")
     data = yaml_io.parse_mapping(text, source)
+    _check_untagged_controller(data.get("controller"))
     yaml_io.check_keys(data, RunConfig, tag_resolvers=_TAGS)
     controller = _split_controller(data, source)
     import yaml
