@@ -212,9 +212,10 @@ def _split_controller(data: dict, source: str):
     return yaml_io.load_typed(cls, text, f"{source} (controller)")
 
 
-def _check_untagged_controller(node) -> None:
+def _check_untagged_controller(node: object) -> None:
     """An untagged controller section is the workspace controller's: say how to choose another one."""
-    if node is None or getattr(node, "tag", ""):
+    tag: object = getattr(node, "tag", None)
+    if node is None or tag:
         return
     from antenna_drake.config.controllers import WorkspaceControllerConfig, controller_names, default_controller_config
 
