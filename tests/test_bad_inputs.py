@@ -236,7 +236,7 @@ CLI_CASES = [
     (["simulate", "--out", "{tmp}/sim", "--leg-model", "rigid"], r"argument --leg-model: invalid choice: 'rigid'"),
     (["simulate", "--out", "{tmp}/sim", "--exact-state"], r"exact_state_feedback applies to leg_model ideal_force only"),
     (["simulate", "--out", "{tmp}/sim", "--set", "base_scenario=paper_k2"], r"--set base_scenario=paper_k2: base_scenario cannot be overridden"),
-    (["simulate", "--out", "{tmp}/sim", "--set", "controller.nosuch=1"], r"unknown key 'nosuch' \(the top level accepts: control_period_s, "),
+    (["simulate", "--out", "{tmp}/sim", "--set", "controller.nosuch=1"], r"unknown key 'controller.nosuch' \(section 'controller' accepts: control_period_s, "),
     (["simulate", "--out", "{tmp}/sim", "--set", "platform.mass_kg=1e-300"], r"platform\.mass_kg = 1e-300 kg is outside the allowed range \[1e-06, 1e\+06\] kg"),
     (["simulate", "--out", "{tmp}/sim", "--set", "wind.mean_speed_m_s=100"], r"wind\.mean_speed_m_s = 100 m/s is outside the allowed range \[0, 60\] m/s"),
     # --- simulate --config: run files ---
