@@ -124,3 +124,18 @@ def test_untagged_controller_section_says_how_to_tag_it(tmp_path):
            "(!CascadeControllerConfig, !WorkspaceControllerConfig)" in r.stderr
     assert "unknown key 'controller.pointing_bandwidth_fraction'" in r.stderr
     assert not out.exists()
+
+
+def test_exact_state_with_the_cascade_controller_is_refused(tmp_path, capsys):
+    msg = ("exact_state_feedback runs the first round's workspace controller (inverse_dynamics or pd_legs); "
+           "controller cascade cannot read the exact state")
+    out = tmp_path / "flags"
+    assert main(["simulate", "--exact-state", "--leg-model", "ideal_force", "--controller", "cascade",
+                 "--maneuver", "hold", "--duration", "0.01", "--out", str(out)]) == 2
+    assert msg in capsys.readouterr().err and not out.exists()
+    run = tmp_path / "run.yaml"
+    run.write_text("maneuver: hold\nduration_s: 0.01\nleg_model: ideal_force\nexact_state_feedback: true\n"
+                   "controller: !CascadeControllerConfig {}\n")
+    out = tmp_path / "file"
+    assert main(["simulate", "--config", str(run), "--out", str(out)]) == 2
+    assert msg in capsys.readouterr().err and not out.exists()

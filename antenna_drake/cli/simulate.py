@@ -152,7 +152,7 @@ def _seed(option: str):
 def resolve_run(args):
     """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
     from antenna_drake.config.controllers import controller_name_of, default_controller_config
-    from antenna_drake.config.run import RunConfig, apply_run_override, load_run_config
+    from antenna_drake.config.run import RunConfig, apply_run_override, check_exact_state_controller, load_run_config
     from antenna_drake.config.wind import WindConfig
 
     run = load_run_config(args.config) if args.config else RunConfig()
@@ -233,6 +233,7 @@ def resolve_run(args):
     if run.controller is None:  # record the controller the run will use (metadata reruns it exactly)
         run.controller = scenario.controller or default_controller_config(
             "inverse_dynamics" if run.exact_state_feedback else "cascade")
+    check_exact_state_controller(run)
     return run, scenario
 
 

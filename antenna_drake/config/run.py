@@ -148,8 +148,21 @@ class SimulationConfig:
         v.in_range(self.structural_damping_ratio, "structural_damping_ratio", 0.0, 0.5)
         if self.controller is not None:
             self.controller.validate()
+        check_exact_state_controller(self)
         if self.wind is not None:
             self.wind.validate()
+
+
+def check_exact_state_controller(config: SimulationConfig) -> None:
+    """exact_state_feedback runs the first round's workspace controller: refuse any other controller config
+    (the simulation would silently replace it by the workspace controller's defaults)."""
+    from antenna_drake.config.controllers import WorkspaceControllerConfig
+
+    c = config.controller
+    if config.exact_state_feedback and c is not None and not isinstance(c, WorkspaceControllerConfig):
+        raise ConfigError(f"exact_state_feedback runs the first round's workspace controller (inverse_dynamics or "
+                          f"pd_legs); controller {controller_name_of(c)} cannot read the exact state: choose one of "
+                          f"those or drop exact_state_feedback")
 
 
 @dataclasses.dataclass
