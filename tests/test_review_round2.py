@@ -139,3 +139,9 @@ def test_exact_state_with_the_cascade_controller_is_refused(tmp_path, capsys):
     out = tmp_path / "file"
     assert main(["simulate", "--config", str(run), "--out", str(out)]) == 2
     assert msg in capsys.readouterr().err and not out.exists()
+
+
+def test_predict_samples_with_the_linearised_method_is_refused():
+    r = run_cli("predict", "--study", "table3", "--method", "linearized", "--samples", "10")
+    assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
+    assert "--samples 10 applies to --method montecarlo or both only" in r.stderr

@@ -35,6 +35,10 @@ def _int_in(name: str, lo: int, hi: int):
     return parse
 
 
+#: Monte Carlo draws without --samples.
+DEFAULT_SAMPLES = 64
+
+
 def add_arguments(parser):
     add_scenario_argument(parser)
     parser.set_defaults(scenario="paper_calibrated")
@@ -45,7 +49,7 @@ def add_arguments(parser):
     parser.add_argument("--method", choices=("linearized", "montecarlo", "both"), default="both",
                         help="linearised (central differences, ranked sensitivities), Monte Carlo, or both "
                              "(default; the entries' band is then the Monte Carlo one, the linearised one beside it)")
-    parser.add_argument("--samples", type=_int_in("--samples", 2, 100_000), default=64, metavar="N",
+    parser.add_argument("--samples", type=_int_in("--samples", 2, 100_000), default=None, metavar="N",
                         help="Monte Carlo draws, [2, 100000] (default 64)")
     parser.add_argument("--seed", type=_int_in("--seed", 0, 2**63 - 1), default=0, metavar="K",
                         help="seed of the draws (default 0); the same seed gives the same numbers")
@@ -78,6 +82,11 @@ def run(args) -> CommandResult:
 
     if args.scheduler is not None and not args.scheduler.strip():
         raise UsageError("--scheduler: give a scheduler address such as tcp://HOST:8786")
+    if args.samples is not None and args.method == "linearized":
+        raise UsageError(f"--samples {args.samples} applies to --method montecarlo or both only (the linearised "
+                         "prediction draws nothing); leave it out or choose --method montecarlo|both")
+    if args.samples is None:
+        args.samples = DEFAULT_SAMPLES
     load_scenario_arg(args)  # refuse a bad scenario or --set before any work
     p = predict(args.study, args.scenario, overrides=args.overrides, uncertainty=args.uncertainty,
                 covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,
