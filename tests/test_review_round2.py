@@ -145,3 +145,21 @@ def test_predict_samples_with_the_linearised_method_is_refused():
     r = run_cli("predict", "--study", "table3", "--method", "linearized", "--samples", "10")
     assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
     assert "--samples 10 applies to --method montecarlo or both only" in r.stderr
+
+
+def test_a_flag_and_a_set_of_the_same_field_are_refused(tmp_path, capsys):
+    cases = [(["--wind-speed-m-s", "5", "--set", "wind.mean_speed_m_s=15"],
+              "--wind-speed-m-s and --set wind.mean_speed_m_s=15 both set wind.mean_speed_m_s; give one of them"),
+             (["--duration", "0.01", "--set", "duration_s=0.03"],
+              "--duration and --set duration_s=0.03 both set duration_s; give one of them"),
+             (["--no-plots", "--set", "plots=true"], "--plots/--no-plots and --set plots=true both set plots"),
+             (["--model-scale", "2", "--set", "model_scale=3"], "--model-scale and --set model_scale=3 both set")]
+    for i, (argv, msg) in enumerate(cases):
+        out = tmp_path / f"o{i}"
+        assert main(["simulate", "--maneuver", "hold", *argv, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert msg in err and err.count("\n") == 1
+        assert not out.exists()
+    out = tmp_path / "fine"  # different fields of one section still combine
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--wind-speed-m-s", "5", "--set",
+                 "wind.turbulence_intensity=0.1", "--out", str(out)]) == 0

@@ -61,6 +61,41 @@ def _run_keys() -> set[str]:
     return {f.name for f in dataclasses.fields(RunConfig)}
 
 
+#: The run fields each flag sets (a --set of the same field beside the flag is contradictory).
+_FLAG_FIELDS = {
+    "duration": ("--duration", ("duration_s",)),
+    "maneuver": ("--maneuver", ("maneuver",)),
+    "leg_model": ("--leg-model", ("leg_model",)),
+    "exact_state": ("--exact-state", ("exact_state_feedback",)),
+    "wind_speed_m_s": ("--wind-speed-m-s", ("wind.mean_speed_m_s",)),
+    "wind_direction_deg": ("--wind-direction-deg", ("wind.direction_deg",)),
+    "turbulence_intensity": ("--turbulence-intensity", ("wind.turbulence_intensity",)),
+    "seed": ("--seed", ("wind.seed",)),
+    "sensor_seed": ("--sensor-seed", ("sensors.seed",)),
+    "no_sensor_noise": ("--no-sensor-noise", ("sensors.noise",)),
+    "model_scale": ("--model-scale", ("model_scale",)),
+    "bushing_stiffness": ("--bushing-stiffness", ("bushing_stiffness_n_per_m",)),
+    "max_saturation_time_s": ("--max-saturation-time-s", ("health.max_saturation_time_s",)),
+    "max_bushing_deflection_m": ("--max-bushing-deflection-m", ("health.max_bushing_deflection_m",)),
+    "fk_tolerance_m": ("--fk-tolerance-m", ("health.fk_position_tolerance_m", "health.fk_rotation_tolerance_rad")),
+    "no_fk_check": ("--no-fk-check", ("health.check_forward_kinematics",)),
+    "fast": ("--fast", ("mode",)),
+    "plots": ("--plots/--no-plots", ("plots",)),
+}
+
+
+def _check_set_against_flags(args, item: str) -> None:
+    """A --set naming a field (or its section) that a given flag also sets exits 2: give one of them."""
+    key = ".".join(p.strip() for p in item.split("=", 1)[0].strip().split("."))
+    for dest, (flag, fields) in _FLAG_FIELDS.items():
+        value = getattr(args, dest, None)
+        if value is None or (value is False and dest != "plots"):  # store_true flags: False is "not given"
+            continue
+        for f in fields:
+            if key == f or f.startswith(key + "."):
+                raise UsageError(f"{flag} and --set {item} both set {f}; give one of them")
+
+
 def add_arguments(parser):
     from antenna_drake.config.controllers import controller_names
     from antenna_drake.config.maneuver import MANEUVERS
@@ -215,6 +250,7 @@ def resolve_run(args):
     run_keys = _run_keys()
     for item in getattr(args, "overrides", []) or []:
         key = item.split("=", 1)[0].strip().split(".")[0]
+        _check_set_against_flags(args, item)
         if key == "custom_maneuver" and args.maneuver is not None:
             raise UsageError(f"--maneuver {args.maneuver} and --set {item} both choose the maneuver; give one")
         if key in run_keys and key not in ("scenario",):
