@@ -163,3 +163,16 @@ def test_a_flag_and_a_set_of_the_same_field_are_refused(tmp_path, capsys):
     out = tmp_path / "fine"  # different fields of one section still combine
     assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--wind-speed-m-s", "5", "--set",
                  "wind.turbulence_intensity=0.1", "--out", str(out)]) == 0
+
+
+def test_seed_without_wind_is_refused_and_seeds_a_wind_made_by_set(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "nowind"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--seed", "3", "--out", str(out)]) == 2
+    assert "--seed 3 seeds the wind gusts and this run has no wind" in capsys.readouterr().err
+    assert not out.exists()
+    out = tmp_path / "setwind"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--seed", "3", "--set",
+                 "wind.mean_speed_m_s=4", "--out", str(out)]) == 0
+    assert json.loads((out / "metadata.json").read_text())["seeds"]["wind"] == 3

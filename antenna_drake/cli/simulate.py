@@ -258,6 +258,11 @@ def resolve_run(args):
         else:
             scenario_sets.append(item)
     run.scenario_overrides = scenario_sets
+    if args.seed is not None:  # also a wind section made by --set wind.KEY=...
+        if run.wind is None:
+            raise UsageError(f"--seed {args.seed} seeds the wind gusts and this run has no wind: add --wind (or "
+                             "--wind-speed-m-s), or use --sensor-seed for the sensor noise")
+        run.wind = dataclasses.replace(run.wind, seed=args.seed)
     run.validate()
     from antenna_drake.config.plausibility import check_scenario
     from antenna_drake.scenario import load_scenario
