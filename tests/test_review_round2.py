@@ -176,3 +176,27 @@ def test_seed_without_wind_is_refused_and_seeds_a_wind_made_by_set(tmp_path, cap
     assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--seed", "3", "--set",
                  "wind.mean_speed_m_s=4", "--out", str(out)]) == 0
     assert json.loads((out / "metadata.json").read_text())["seeds"]["wind"] == 3
+
+
+def test_loop_and_linearize_use_the_scenarios_controller_section(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    scen = tmp_path / "scc.yaml"
+    scen.write_text("name: scc\nbase_scenario: paper_k1\n"
+                    "controller: !CascadeControllerConfig {pointing_bandwidth_fraction: 0.02, integral_action: false}\n")
+    assert main(["loop", "--scenario", str(scen), "--num-frequencies", "3", "--json"]) == 0
+    own = json.loads(capsys.readouterr().out)
+    assert main(["loop", "--num-frequencies", "3", "--json"]) == 0
+    default = json.loads(capsys.readouterr().out)
+    assert own["controller"] == "cascade" and own["derived_gains"]["integral_gain_1_per_s"] == 0.0
+    assert default["derived_gains"]["integral_gain_1_per_s"] > 0.0
+    a, b = tmp_path / "own.npz", tmp_path / "default.npz"
+    assert main(["linearize", "--closed-loop", "--scenario", str(scen), "--out", str(a)]) == 0
+    assert main(["linearize", "--closed-loop", "--scenario", str(scen), "--controller", "cascade", "--out",
+                 str(b)]) == 0
+    np.testing.assert_array_equal(np.load(a)["A"], np.load(b)["A"])  # naming the same controller keeps its settings
+    c = tmp_path / "k1.npz"
+    assert main(["linearize", "--closed-loop", "--out", str(c)]) == 0
+    assert not np.array_equal(np.load(a)["A"], np.load(c)["A"])

@@ -125,3 +125,14 @@ def load_scenario_arg(args):
     scenario = load_scenario(args.scenario, overrides)
     check_scenario(scenario)
     return scenario
+
+
+def controller_config_for(name: str | None, scenario):
+    """The controller a loop analysis uses: the scenario's controller section when --controller is left out or
+    names that controller (its settings kept, as simulate does), else ``name``'s defaults (cascade without either)."""
+    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
+
+    own = getattr(scenario, "controller", None)
+    if own is not None and (name is None or controller_name_of(own) == name):
+        return own
+    return default_controller_config(name or DEFAULT_CONTROLLER)

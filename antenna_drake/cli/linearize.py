@@ -27,7 +27,7 @@ def add_arguments(parser):
                         help="the sampled closed loop with --controller (discrete, Ts = control period) "
                              "instead of the open-loop plant")
     parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
-                        help="controller of --closed-loop (default cascade): " + ", ".join(controller_names()))
+                        help="controller of --closed-loop (default: the scenario's controller section, else cascade): " + ", ".join(controller_names()))
     parser.add_argument("--actuators", choices=("free", "locked"), default=None,
                         help="open loop: free drives (series-elastic legs, the closed loop's plant) or locked "
                              "(the modal model of Tables 3-4); default from the scenario's leg_model")
@@ -55,9 +55,9 @@ def run(args) -> CommandResult:
     import numpy as np
 
     from antenna_drake import kinematics as kin
-    from antenna_drake.cli.common import load_scenario_arg
+    from antenna_drake.cli.common import controller_config_for, load_scenario_arg
     from antenna_drake.cli.outputs import claim_output_file
-    from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.config.controllers import controller_name_of
     from antenna_drake.loop_analysis import linear_model as lm
 
     out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
@@ -66,8 +66,6 @@ def run(args) -> CommandResult:
     if args.controller is not None and not args.closed_loop:
         raise UsageError(f"--controller {args.controller} applies to --closed-loop only (the open-loop plant has no "
                          "controller); add --closed-loop or leave --controller out")
-    if args.controller is None:
-        args.controller = "cascade"
     if args.closed_loop and args.actuators == "locked":
         raise UsageError("--closed-loop with --actuators locked: the closed loop drives the actuators; "
                          "leave --actuators out (the loop's plant has free, series-elastic drives)")
@@ -76,7 +74,9 @@ def run(args) -> CommandResult:
     kin.require_in_workspace(scenario.geometry(), X, "operating point")
     try:
         if args.closed_loop:
-            model = lm.closed_loop_model(scenario, X, default_controller_config(args.controller))
+            cfg = controller_config_for(args.controller, scenario)
+            args.controller = controller_name_of(cfg)
+            model = lm.closed_loop_model(scenario, X, cfg)
         else:
             model = lm.open_loop_model(scenario, X, actuators=args.actuators)
     except ValueError as e:

@@ -28,8 +28,9 @@ def add_arguments(parser):
     from antenna_drake.config.controllers import controller_names
 
     add_scenario_argument(parser)
-    parser.add_argument("--controller", default="cascade", choices=controller_names(), metavar="NAME",
-                        help="controller (default cascade): " + ", ".join(controller_names()))
+    parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
+                        help="controller (default: the scenario's controller section, else cascade): "
+                             + ", ".join(controller_names()))
     parser.add_argument("--model-scale", type=finite_float("--model-scale", 0.1, 10.0), default=1.0,
                         help="scale of the controller's platform/payload mass and inertia (model error), [0.1, 10]")
     parser.add_argument("--wind-direction-deg", type=finite_float("--wind-direction-deg", -360.0, 360.0),
@@ -43,14 +44,15 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.cli.common import load_scenario_arg
-    from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.cli.common import controller_config_for, load_scenario_arg
+    from antenna_drake.config.controllers import controller_name_of
     from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
 
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
     scenario = load_scenario_arg(args)
-    cfg = default_controller_config(args.controller)
+    cfg = controller_config_for(args.controller, scenario)
+    args.controller = controller_name_of(cfg)
     try:
         cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
         T = float(cl.controller.period_s)
