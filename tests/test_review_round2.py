@@ -200,3 +200,23 @@ def test_loop_and_linearize_use_the_scenarios_controller_section(tmp_path, capsy
     c = tmp_path / "k1.npz"
     assert main(["linearize", "--closed-loop", "--out", str(c)]) == 0
     assert not np.array_equal(np.load(a)["A"], np.load(c)["A"])
+
+
+def test_set_the_whole_controller_section_with_a_tag(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "o"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--set",
+                 "controller=!CascadeControllerConfig {integral_action: false}", "--out", str(out)]) == 0
+    run_yaml = json.loads((out / "metadata.json").read_text())["run_config_yaml"]
+    assert "  integral_action: false\n" in run_yaml  # it was silently dropped
+    bad = tmp_path / "bad"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--set",
+                 "controller=!CascadeControllerConfig {integral_acton: false}", "--out", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "--set controller=!CascadeControllerConfig {integral_acton: false}: unknown key " \
+           "'controller.integral_acton'; did you mean 'controller.integral_action'?" in err
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.01", "--controller", "pd_legs", "--set",
+                 "controller=!CascadeControllerConfig {}", "--out", str(bad)]) == 2
+    assert "--controller and --set controller=!CascadeControllerConfig {} both set controller" in capsys.readouterr().err
+    assert not bad.exists()

@@ -65,6 +65,8 @@ def _run_keys() -> set[str]:
 _FLAG_FIELDS = {
     "duration": ("--duration", ("duration_s",)),
     "maneuver": ("--maneuver", ("maneuver",)),
+    "controller": ("--controller", ("controller",)),  # --set controller.KEY=... tunes it, controller=... replaces
+    "law": ("--law", ("controller",)),
     "leg_model": ("--leg-model", ("leg_model",)),
     "exact_state": ("--exact-state", ("exact_state_feedback",)),
     "wind_speed_m_s": ("--wind-speed-m-s", ("wind.mean_speed_m_s",)),

@@ -291,6 +291,15 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
 def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     """``run`` with one dotted ``KEY=VALUE`` applied (controller keys into its own section)."""
     parts, value = yaml_io.split_override(item)
+    if parts == ["controller"]:  # the whole section, tagged like the file: controller=!CascadeControllerConfig {...}
+        source = f"--set {item}"
+        data = yaml_io.parse_mapping(f"controller: {value}" if value else "controller: null", source)
+        try:
+            _check_untagged_controller(data.get("controller"))
+            yaml_io.check_keys(data, RunConfig, tag_resolvers=_TAGS)
+            return dataclasses.replace(run, controller=_split_controller(data, source))
+        except ConfigError as e:
+            raise ConfigError(str(e) if str(e).startswith(source) else f"{source}: {e}") from None
     if parts[0] == "controller" and len(parts) > 1:
         ctrl = run.controller
         if ctrl is None:
