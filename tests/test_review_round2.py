@@ -220,3 +220,14 @@ def test_set_the_whole_controller_section_with_a_tag(tmp_path, capsys):
                  "controller=!CascadeControllerConfig {}", "--out", str(bad)]) == 2
     assert "--controller and --set controller=!CascadeControllerConfig {} both set controller" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_loop_set_controller_field_tunes_the_default_cascade_controller(capsys):
+    import json
+
+    assert main(["loop", "--num-frequencies", "3", "--set", "controller.integral_action=false", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["controller"] == "cascade" and d["derived_gains"]["integral_gain_1_per_s"] == 0.0
+    assert main(["loop", "--num-frequencies", "3", "--set", "controller.integral_acton=false"]) == 2
+    assert "unknown key 'controller.integral_acton'; did you mean 'controller.integral_action'? (section " \
+           "'controller' accepts: control_period_s," in capsys.readouterr().err

@@ -354,9 +354,26 @@ def _load_file(name_or_path: str, seen: tuple) -> Scenario:
     return yaml_io.load_typed(Scenario, text, source, defaults=base, error=ScenarioError)
 
 
+def _override_controller(scenario: Scenario, item: str) -> Scenario:
+    """``--set controller.KEY=VALUE``: a field of the scenario's controller, or of the default (cascade) one."""
+    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, default_controller_config
+
+    ctrl = scenario.controller if scenario.controller is not None else default_controller_config(DEFAULT_CONTROLLER)
+    try:
+        parts, value = yaml_io.split_override(item)
+        text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
+    except ConfigError as e:
+        raise ScenarioError(str(e)) from None
+    new = yaml_io.load_typed(type(ctrl), text, f"--set {item}", defaults=ctrl, error=ScenarioError)
+    return dataclasses.replace(scenario, controller=new)
+
+
 def apply_overrides(scenario: Scenario, overrides=()) -> Scenario:
     """``scenario`` with dotted ``KEY=VALUE`` overrides applied (typed like the file; not validated)."""
     for item in overrides or ():
+        if isinstance(item, str) and item.split("=", 1)[0].strip().startswith("controller."):
+            scenario = _override_controller(scenario, item)  # a field of the controller the scenario runs
+            continue
         try:
             text = yaml_io.override_text(item, Scenario)
             data = yaml_io.parse_mapping(text, f"--set {item}")
