@@ -195,6 +195,14 @@ def check_output_dir(path: str | Path, force: bool = False, *, field: str = "--o
         if os.path.ismount(a):
             raise OutputExistsError(f"{field} {path}: is a mount point; give a folder inside it")
         try:
+            cwd = Path(os.getcwd()).resolve()
+        except OSError:  # the current folder itself was removed: nothing to protect
+            cwd = None
+        if cwd is not None and (cwd == a.resolve() or a.resolve() in cwd.parents):
+            raise OutputExistsError(
+                f"{field} {path}: is the current folder or holds it; results are swapped in as a whole folder, "
+                f"which would leave this shell in a removed folder: give a folder below it, e.g. {field} run1")
+        try:
             names = os.listdir(a)
         except OSError as e:
             raise OutputExistsError(f"{field} {path}: cannot be read ({_why(e)})") from None

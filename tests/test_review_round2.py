@@ -231,3 +231,12 @@ def test_loop_set_controller_field_tunes_the_default_cascade_controller(capsys):
     assert main(["loop", "--num-frequencies", "3", "--set", "controller.integral_acton=false"]) == 2
     assert "unknown key 'controller.integral_acton'; did you mean 'controller.integral_action'? (section " \
            "'controller' accepts: control_period_s," in capsys.readouterr().err
+
+
+def test_out_the_current_folder_is_refused(tmp_path):
+    here = tmp_path / "here"
+    here.mkdir()
+    r = run_cli("simulate", "--maneuver", "hold", "--duration", "0.01", "--out", ".", cwd=here)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1
+    assert "--out .: is the current folder or holds it" in r.stderr
+    assert list(here.iterdir()) == []
