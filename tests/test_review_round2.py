@@ -240,3 +240,14 @@ def test_out_the_current_folder_is_refused(tmp_path):
     assert r.returncode == 2 and r.stderr.count("\n") == 1
     assert "--out .: is the current folder or holds it" in r.stderr
     assert list(here.iterdir()) == []
+
+
+def test_fast_beside_a_simulator_config_is_refused(tmp_path, capsys):
+    run = tmp_path / "run.yaml"
+    run.write_text("maneuver: hold\nduration_s: 0.01\nsimulator_config: {integration_scheme: radau3, "
+                   "max_step_size: 1.0e-3, use_error_control: false}\n")
+    out = tmp_path / "o"
+    assert main(["simulate", "--config", str(run), "--fast", "--out", str(out)]) == 2
+    assert "mode fast (--fast) chooses the integrator step itself and would be ignored beside simulator_config" \
+        in capsys.readouterr().err
+    assert not out.exists()

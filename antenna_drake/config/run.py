@@ -70,7 +70,7 @@ class SimulationConfig:
     # Simulated time, s (None: the maneuver's move duration).
     duration_s: float | None = None
     # "reference" or "fast" (antenna_drake.control.stepping: the step closer to the stability bound, the
-    # health checks every 20 ms without the forward-kinematics check). Ignored with a simulator_config.
+    # health checks every 20 ms without the forward-kinematics check). Refused beside a simulator_config.
     mode: str = "reference"
     # Period of every logger, s.
     log_period_s: float = 1.0e-3
@@ -131,6 +131,9 @@ class SimulationConfig:
             v.in_range(self.duration_s, "duration_s", 0.0, 3600.0, "s", lo_open=True)
         v.in_range(self.log_period_s, "log_period_s", 1e-5, 1.0, "s")
         c = self.resolved_simulator_config()
+        if c is not None and self.mode == "fast":
+            raise ConfigError("mode fast (--fast) chooses the integrator step itself and would be ignored beside "
+                              "simulator_config (or integration_scheme, accuracy, max_step_s): give one of them")
         if c is not None:
             v.choice(c.integration_scheme, "simulator_config.integration_scheme", INTEGRATION_SCHEMES)
             v.in_range(c.accuracy, "simulator_config.accuracy", 1e-10, 0.1)
