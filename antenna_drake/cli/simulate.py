@@ -61,6 +61,43 @@ def _run_keys() -> set[str]:
     return {f.name for f in dataclasses.fields(RunConfig)}
 
 
+#: The run fields each flag sets (a --set of the same field beside the flag is contradictory).
+_FLAG_FIELDS = {
+    "duration": ("--duration", ("duration_s",)),
+    "maneuver": ("--maneuver", ("maneuver",)),
+    "controller": ("--controller", ("controller",)),  # --set controller.KEY=... tunes it, controller=... replaces
+    "law": ("--law", ("controller",)),
+    "leg_model": ("--leg-model", ("leg_model",)),
+    "exact_state": ("--exact-state", ("exact_state_feedback",)),
+    "wind_speed_m_s": ("--wind-speed-m-s", ("wind.mean_speed_m_s",)),
+    "wind_direction_deg": ("--wind-direction-deg", ("wind.direction_deg",)),
+    "turbulence_intensity": ("--turbulence-intensity", ("wind.turbulence_intensity",)),
+    "seed": ("--seed", ("wind.seed",)),
+    "sensor_seed": ("--sensor-seed", ("sensors.seed",)),
+    "no_sensor_noise": ("--no-sensor-noise", ("sensors.noise",)),
+    "model_scale": ("--model-scale", ("model_scale",)),
+    "bushing_stiffness": ("--bushing-stiffness", ("bushing_stiffness_n_per_m",)),
+    "max_saturation_time_s": ("--max-saturation-time-s", ("health.max_saturation_time_s",)),
+    "max_bushing_deflection_m": ("--max-bushing-deflection-m", ("health.max_bushing_deflection_m",)),
+    "fk_tolerance_m": ("--fk-tolerance-m", ("health.fk_position_tolerance_m", "health.fk_rotation_tolerance_rad")),
+    "no_fk_check": ("--no-fk-check", ("health.check_forward_kinematics",)),
+    "fast": ("--fast", ("mode",)),
+    "plots": ("--plots/--no-plots", ("plots",)),
+}
+
+
+def _check_set_against_flags(args, item: str) -> None:
+    """A --set naming a field (or its section) that a given flag also sets exits 2: give one of them."""
+    key = ".".join(p.strip() for p in item.split("=", 1)[0].strip().split("."))
+    for dest, (flag, fields) in _FLAG_FIELDS.items():
+        value = getattr(args, dest, None)
+        if value is None or (value is False and dest != "plots"):  # store_true flags: False is "not given"
+            continue
+        for f in fields:
+            if key == f or f.startswith(key + "."):
+                raise UsageError(f"{flag} and --set {item} both set {f}; give one of them")
+
+
 def add_arguments(parser):
     from antenna_drake.config.controllers import controller_names
     from antenna_drake.config.maneuver import MANEUVERS
@@ -151,8 +188,8 @@ def _seed(option: str):
 
 def resolve_run(args):
     """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.run import RunConfig, apply_run_override, load_run_config
+    from antenna_drake.config.controllers import controller_name_of, default_controller_config
+    from antenna_drake.config.run import RunConfig, apply_run_override, check_exact_state_controller, load_run_config
     from antenna_drake.config.wind import WindConfig
 
     run = load_run_config(args.config) if args.config else RunConfig()
@@ -166,8 +203,8 @@ def resolve_run(args):
     if args.controller is not None and args.law is not None and args.controller != args.law:
         raise UsageError(f"--controller {args.controller} and --law {args.law} name different controllers; give one")
     name = args.controller or args.law
-    if name is not None:
-        run.controller = default_controller_config(name)
+    if name is not None and (run.controller is None or controller_name_of(run.controller) != name):
+        run.controller = default_controller_config(name)  # the same controller as the run file's keeps its settings
     if args.leg_model is not None:
         run.leg_model = args.leg_model
     if args.exact_state:
@@ -207,10 +244,15 @@ def resolve_run(args):
         run.plots = args.plots
     if args.fast:
         run.mode = "fast"
+    if args.fk_tolerance_m is not None and (not run.health.check_forward_kinematics or run.mode == "fast"):
+        why = ("--fast (the fast mode has no forward-kinematics check)" if run.mode == "fast" else
+               "--no-fk-check" if args.no_fk_check else "the run file's health.check_forward_kinematics: false")
+        raise UsageError(f"--fk-tolerance-m {args.fk_tolerance_m:g} has no effect with {why}; give one of them")
     scenario_sets = list(run.scenario_overrides)
     run_keys = _run_keys()
     for item in getattr(args, "overrides", []) or []:
         key = item.split("=", 1)[0].strip().split(".")[0]
+        _check_set_against_flags(args, item)
         if key == "custom_maneuver" and args.maneuver is not None:
             raise UsageError(f"--maneuver {args.maneuver} and --set {item} both choose the maneuver; give one")
         if key in run_keys and key not in ("scenario",):
@@ -218,6 +260,11 @@ def resolve_run(args):
         else:
             scenario_sets.append(item)
     run.scenario_overrides = scenario_sets
+    if args.seed is not None:  # also a wind section made by --set wind.KEY=...
+        if run.wind is None:
+            raise UsageError(f"--seed {args.seed} seeds the wind gusts and this run has no wind: add --wind (or "
+                             "--wind-speed-m-s), or use --sensor-seed for the sensor noise")
+        run.wind = dataclasses.replace(run.wind, seed=args.seed)
     run.validate()
     from antenna_drake.config.plausibility import check_scenario
     from antenna_drake.scenario import load_scenario
@@ -225,10 +272,22 @@ def resolve_run(args):
     check_scenario_overrides(run.scenario_overrides)
     scenario = load_scenario(run.scenario, run.scenario_overrides)
     check_scenario(scenario)
+    run.scenario = _absolute_scenario_path(run.scenario)  # the recorded run reruns from any folder
     if run.controller is None:  # record the controller the run will use (metadata reruns it exactly)
         run.controller = scenario.controller or default_controller_config(
             "inverse_dynamics" if run.exact_state_feedback else "cascade")
+    check_exact_state_controller(run)
     return run, scenario
+
+
+def _absolute_scenario_path(name_or_path: str) -> str:
+    """A shipped scenario's name unchanged; a scenario file as an absolute path (metadata.json's run YAML)."""
+    from antenna_drake.config.scenario import resolve_scenario_path, scenario_dir
+
+    path = resolve_scenario_path(name_or_path)
+    if path.stem == name_or_path and path.parent == scenario_dir():
+        return name_or_path
+    return str(path.absolute())
 
 
 def run(args) -> CommandResult:

@@ -70,7 +70,7 @@ class SimulationConfig:
     # Simulated time, s (None: the maneuver's move duration).
     duration_s: float | None = None
     # "reference" or "fast" (antenna_drake.control.stepping: the step closer to the stability bound, the
-    # health checks every 20 ms without the forward-kinematics check). Ignored with a simulator_config.
+    # health checks every 20 ms without the forward-kinematics check). Refused beside a simulator_config.
     mode: str = "reference"
     # Period of every logger, s.
     log_period_s: float = 1.0e-3
@@ -131,6 +131,9 @@ class SimulationConfig:
             v.in_range(self.duration_s, "duration_s", 0.0, 3600.0, "s", lo_open=True)
         v.in_range(self.log_period_s, "log_period_s", 1e-5, 1.0, "s")
         c = self.resolved_simulator_config()
+        if c is not None and self.mode == "fast":
+            raise ConfigError("mode fast (--fast) chooses the integrator step itself and would be ignored beside "
+                              "simulator_config (or integration_scheme, accuracy, max_step_s): give one of them")
         if c is not None:
             v.choice(c.integration_scheme, "simulator_config.integration_scheme", INTEGRATION_SCHEMES)
             v.in_range(c.accuracy, "simulator_config.accuracy", 1e-10, 0.1)
@@ -148,8 +151,21 @@ class SimulationConfig:
         v.in_range(self.structural_damping_ratio, "structural_damping_ratio", 0.0, 0.5)
         if self.controller is not None:
             self.controller.validate()
+        check_exact_state_controller(self)
         if self.wind is not None:
             self.wind.validate()
+
+
+def check_exact_state_controller(config: SimulationConfig) -> None:
+    """exact_state_feedback runs the first round's workspace controller: refuse any other controller config
+    (the simulation would silently replace it by the workspace controller's defaults)."""
+    from antenna_drake.config.controllers import WorkspaceControllerConfig
+
+    c = config.controller
+    if config.exact_state_feedback and c is not None and not isinstance(c, WorkspaceControllerConfig):
+        raise ConfigError(f"exact_state_feedback runs the first round's workspace controller (inverse_dynamics or "
+                          f"pd_legs); controller {controller_name_of(c)} cannot read the exact state: choose one of "
+                          f"those or drop exact_state_feedback")
 
 
 @dataclasses.dataclass
@@ -212,6 +228,24 @@ def _split_controller(data: dict, source: str):
     return yaml_io.load_typed(cls, text, f"{source} (controller)")
 
 
+def _check_untagged_controller(node: object) -> None:
+    """An untagged controller section is the workspace controller's: say how to choose another one."""
+    tag: object = getattr(node, "tag", None)
+    if node is None or tag:
+        return
+    from antenna_drake.config.controllers import WorkspaceControllerConfig, controller_names, default_controller_config
+
+    try:
+        if not isinstance(node, dict):
+            raise ConfigError(f"controller must be a mapping; got {type(node).__name__} {node!r}")
+        yaml_io.check_keys(dict(node), WorkspaceControllerConfig, "controller.")
+    except ConfigError as e:
+        tags = ", ".join(sorted({f"!{type(default_controller_config(n)).__name__}" for n in controller_names()}))
+        raise ConfigError(f"controller: an untagged section is the {controller_name_of(WorkspaceControllerConfig())} "
+                          f"controller's; tag it to choose another ({tags}), e.g. controller: "
+                          f"!CascadeControllerConfig {{integral_action: false}}; {e}") from None
+
+
 _RUNS_DIR = Path(__file__).resolve().parents[1] / "runs"
 
 
@@ -239,6 +273,7 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
     source = f"run file {p}"
     text = yaml_io.read_config_text(p, "run file")
     data = yaml_io.parse_mapping(text, source)
+    _check_untagged_controller(data.get("controller"))
     yaml_io.check_keys(data, RunConfig, tag_resolvers=_TAGS)
     controller = _split_controller(data, source)
     import yaml
@@ -259,13 +294,22 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
 def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     """``run`` with one dotted ``KEY=VALUE`` applied (controller keys into its own section)."""
     parts, value = yaml_io.split_override(item)
+    if parts == ["controller"]:  # the whole section, tagged like the file: controller=!CascadeControllerConfig {...}
+        source = f"--set {item}"
+        data = yaml_io.parse_mapping(f"controller: {value}" if value else "controller: null", source)
+        try:
+            _check_untagged_controller(data.get("controller"))
+            yaml_io.check_keys(data, RunConfig, tag_resolvers=_TAGS)
+            return dataclasses.replace(run, controller=_split_controller(data, source))
+        except ConfigError as e:
+            raise ConfigError(str(e) if str(e).startswith(source) else f"{source}: {e}") from None
     if parts[0] == "controller" and len(parts) > 1:
         ctrl = run.controller
         if ctrl is None:
             from antenna_drake.config.controllers import default_controller_config
 
             ctrl = default_controller_config("cascade")
-        text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl))
+        text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
         return dataclasses.replace(run, controller=yaml_io.load_typed(type(ctrl), text, f"--set {item}",
                                                                        defaults=ctrl))
     ctrl = run.controller
