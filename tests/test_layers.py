@@ -120,3 +120,12 @@ def test_no_package_imports_a_layer_above_it(package):
             if parts[0] == "antenna_drake" and len(parts) > 1 and parts[1] in FORBIDDEN_IMPORTS[package]:
                 bad.append(f"{f.relative_to(root.parents[1])} imports {mod}")
     assert not bad, bad
+
+
+def test_no_module_over_600_lines():
+    """Issue 11: one concept per module; none of the package's modules is longer than 600 lines."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "antenna_drake"
+    long = {str(f.relative_to(root)): n for f in root.rglob("*.py") if (n := len(f.read_text().splitlines())) > 600}
+    assert not long, long
