@@ -88,14 +88,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = guard.run(_run, argv, guard)
     except SystemExit as e:
-        if not (guard.entry_point and guard.signum is not None):
+        # a command's own signal handler (simulate's during the run) ends with SystemExit(128 + N)
+        if not (guard.entry_point and (guard.signum is not None or e.code in _SIGNAL_EXITS)):
             raise
         code = e.code if isinstance(e.code, int) else 1
     finally:
         guard.finish()
-    if guard.entry_point and guard.signum is not None:
+    if guard.entry_point and (guard.signum is not None or code in _SIGNAL_EXITS):
         _exit_after_signal(code)
     return code
+
+
+# Exit statuses of an interruption by SIGINT or SIGTERM.
+_SIGNAL_EXITS = (130, 143)
 
 
 def _exit_after_signal(code: int) -> None:
@@ -104,7 +109,8 @@ def _exit_after_signal(code: int) -> None:
     A SIGINT/SIGTERM that arrives during start-up (0.4-0.7 s into ``python -m antenna_drake.cli`` on a loaded
     machine, while pydrake is imported) can leave CPython's flag ``_Py_UnhandledKeyboardInterrupt`` set
     although antenna-drake handled the interruption; CPython then ends the process by re-raising SIGINT
-    (exit -2 instead of 143): seen in 11 of 240 SIGTERMs, the flag set in each, none after this exit.
+    (exit -2 instead of 143): seen in 11 of 240 SIGTERMs, the flag set in each, none after this exit; also
+    when the signal reached a command's own handler (simulate's), which ends with ``SystemExit(143)``.
     The exit functions still run.
     """
     import atexit
