@@ -204,6 +204,25 @@ def test_short_control_study_writes_consistent_tables(tmp_path):
     json.dumps(c)  # the summary is JSON-ready
 
 
+def test_envelope_table_rows_follow_the_study_order():
+    """The operating-envelope table lists its rows in the study's order, not in a set's (string-hash) order."""
+    from types import SimpleNamespace
+
+    from antenna_drake.paper.control_study import TABLE_SPEEDS, _envelope_tables
+
+    names = [f"scenario_{k}" for k in range(8)]  # 8 names: a hash order equal to this one by chance is 1 in 40320
+    speeds = np.array(TABLE_SPEEDS)
+    env = SimpleNamespace(speeds_m_s=speeds, exceeds_at_m_s=None, bound_speed_lower_estimate_m_s=100.0,
+                          max_error_deg=0.01 + 0 * speeds, steady_error_deg=0 * speeds, gust_rms_deg=0 * speeds,
+                          validation=[])
+    envelopes = {(n, "cascade"): env for n in names}
+    path = {(n, "cascade"): SimpleNamespace(stability=lambda: (0.99, 0)) for n in names}
+    loops = {n: {"inverse_dynamics": {"stable": False, "max_abs_z": 1.07}} for n in names}
+    table, _ = _envelope_tables(envelopes, loops, path, 0.05)
+    rows = [(r[0], r[1]) for r in table.rows]
+    assert rows == [(n, "cascade") for n in names] + [(n, "inverse_dynamics") for n in names]
+
+
 def test_closed_loop_metric_uses_the_design_scenario_for_gains_and_model(calibrated):
     """A controller designed for the nominal mount flying a stiffer drawn mount: gains and model are the design's."""
     from antenna_drake.closed_form import ClosedFormModel

@@ -258,7 +258,7 @@ def _envelope_tables(envelopes, loops, path, bound):
         for v in env.validation:
             vrows.append([name, ctrl, v["speed_m_s"], v["simulated_max_deg"], v["predicted_max_deg"],
                           v["difference_percent"], v["simulated_wind_max_deg"], v["linear_wind_max_deg"]])
-    for name in {n for n, _ in envelopes}:
+    for name in dict.fromkeys(n for n, _ in envelopes):  # in study order (a set would follow the string hash)
         for law in OTHER_LAWS:
             e = loops.get(name, {}).get(law)
             if e is not None and not e["stable"]:
