@@ -405,17 +405,26 @@ class PartsStore:
         return why is None
 
     def add(self, index: int, chunk_id: str, text: str, status_counts: dict) -> None:
-        """Write a finished chunk's file, then append its manifest line."""
+        """Write a finished chunk's file, then append its manifest line.
+
+        SIGINT/SIGTERM wait for the pair: an interruption between the file's rename and its manifest line leaves
+        a finished chunk unrecorded, recomputed by the resumed run (one CI run of the resume test, whose SIGINT
+        follows the appearance of the third chunk file, found 4 files and reused 3).
+        """
+        from antenna_drake.signals import signals_held
+
         name = self.chunk_name(index, chunk_id)
         data = text.encode("utf-8")
-        write_file(self.dir / name, data, durable=False)  # the checksum catches a file torn by a crash
         rec = {"chunk": int(index), "file": name, "rows": data.count(b"\n"), "bytes": len(data),
                "sha256": hashlib.sha256(data).hexdigest(), "status_counts": dict(status_counts)}
-        try:
-            self._journal.write((json.dumps(rec, sort_keys=True) + "\n").encode())
-        except OSError as e:
-            raise SweepWriteError(f"cannot write {self.dir / MANIFEST} ({_why(e)})") from None
-        self.records[int(index)] = rec
+        line = (json.dumps(rec, sort_keys=True) + "\n").encode()
+        with signals_held():
+            write_file(self.dir / name, data, durable=False)  # the checksum catches a file torn by a crash
+            try:
+                self._journal.write(line)
+            except OSError as e:
+                raise SweepWriteError(f"cannot write {self.dir / MANIFEST} ({_why(e)})") from None
+            self.records[int(index)] = rec
 
     def merge(self, header_line: str, chunks: Iterable[tuple[int, str, int]]) -> tuple[list[int], int, dict]:
         """Stream the chunks (index, chunk id, rows) into the output, checking each one.
