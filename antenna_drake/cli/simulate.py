@@ -298,7 +298,7 @@ def run(args) -> CommandResult:
     from antenna_drake.config.run import run_to_yaml
     from antenna_drake.control.health import SimulationHealthError, SimulationInterrupted, StopRequest, stop_on_signals
     from antenna_drake.control.results import write_animation_html, write_results
-    from antenna_drake.control.simulate import scaled_model_scenario, simulate_closed_loop
+    from antenna_drake.control.simulate import simulate_run
     from antenna_drake.control.trajectory import check_maneuver_in_workspace, get_maneuver
 
     cfg, scenario = resolve_run(args)
@@ -318,15 +318,13 @@ def run(args) -> CommandResult:
     stage = None
     try:
         with stop_on_signals(stop), staged_output_dir(out, args.force, command="simulate") as stage:
-            ctrl_scenario = scaled_model_scenario(scenario, cfg.model_scale) if cfg.model_scale != 1.0 else None
             meshcat = None
             if args.meshcat:
                 from pydrake.geometry import StartMeshcat
 
                 meshcat = StartMeshcat()
             try:
-                result = simulate_closed_loop(scenario, maneuver, cfg, controller_scenario=ctrl_scenario,
-                                              meshcat=meshcat, stop=stop, progress=progress)
+                result = simulate_run(cfg, scenario, maneuver, meshcat=meshcat, stop=stop, progress=progress)
             except (SimulationHealthError, SimulationInterrupted) as e:
                 result, failure = e.result, e.failure
             if failure is not None and had_content:

@@ -215,20 +215,24 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     return result
 
 
-def simulate_run(run, **kwargs) -> ClosedLoopResult:
+def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs) -> ClosedLoopResult:
     """Run one :class:`~antenna_drake.config.run.RunConfig` (a run file, ``load_run_config(NAME_OR_PATH)``).
 
     The same run as ``antenna-drake simulate --config RUN`` without writing files: its scenario with
     ``scenario_overrides``, its maneuver, and the controller designed for the ``model_scale`` model.
+    ``scenario`` / ``maneuver``: already resolved from ``run`` by the caller (not loaded again).
     ``kwargs`` go to :func:`simulate_closed_loop` (``stop``, ``progress``, ``meshcat``, ``disturbance``).
     """
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.scenario import load_scenario
-
     run.validate()
-    scenario = load_scenario(run.scenario, run.scenario_overrides)
-    check_scenario(scenario)
-    maneuver = run.custom_maneuver.to_maneuver() if run.custom_maneuver is not None else get_maneuver(run.maneuver)
+    if scenario is None:
+        from antenna_drake.config.plausibility import check_scenario
+        from antenna_drake.scenario import load_scenario
+
+        scenario = load_scenario(run.scenario, run.scenario_overrides)
+        check_scenario(scenario)
+    if maneuver is None:
+        maneuver = (run.custom_maneuver.to_maneuver() if run.custom_maneuver is not None
+                    else get_maneuver(run.maneuver))
     ctrl_scenario = scaled_model_scenario(scenario, run.model_scale) if run.model_scale != 1.0 else None
     return simulate_closed_loop(scenario, maneuver, run, controller_scenario=ctrl_scenario, **kwargs)
 
