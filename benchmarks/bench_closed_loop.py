@@ -170,6 +170,9 @@ def table_breakdown(name: str) -> None:
     print(f"| rest (Drake events, discrete updates, logging; build and initialisation) | {1e6 * rest / ms:.0f} | "
           f"{rest / cpu_total:.0%} |")
     print(f"| total (CPU of the whole call) | {total_us:.0f} | 100 % |")
+    drake_us = 1e6 * (cpu_total - py) / ms
+    print(f"\nDrake's part alone (total minus the Python parts): {drake_us:.0f} us per simulated ms, a ceiling of "
+          f"real-time factor {1e3 / drake_us:.2f} even with Python free")
     print(f"\nwall time of that run: {wall:.2f} s (real-time factor {r.summary['real_time_factor']:.2f})")
 
 

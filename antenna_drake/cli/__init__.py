@@ -109,7 +109,7 @@ def _exit_after_signal(code: int) -> None:
     A SIGINT/SIGTERM that arrives during start-up (0.4-0.7 s into ``python -m antenna_drake.cli`` on a loaded
     machine, while pydrake is imported) can leave CPython's flag ``_Py_UnhandledKeyboardInterrupt`` set
     although antenna-drake handled the interruption; CPython then ends the process by re-raising SIGINT
-    (exit -2 instead of 143): seen in 11 of 240 SIGTERMs, the flag set in each, none after this exit; also
+    (exit -2 instead of 143): seen in 10 of 240 SIGTERMs (the flag found set in a diagnostic pass), none after this exit; also
     when the signal reached a command's own handler (simulate's), which ends with ``SystemExit(143)``.
     The exit functions still run.
     """
