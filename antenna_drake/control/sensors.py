@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -42,6 +42,13 @@ from antenna_drake.rotations import rpy_to_rotation_one
 #: Output port name -> size.
 SENSOR_PORTS = {"encoder_leg_lengths": 6, "load_cell_forces": 6, "imu_attitude": 2, "imu_angular_velocity": 3}
 _BLOCK = 1024
+
+
+class _SensorTiming(Protocol):
+    """What the suite reads of one sensor's settings to schedule it."""
+
+    latency_samples: int
+    sample_period_s: float
 
 
 class NoiseStream:
@@ -190,7 +197,7 @@ class SensorSuite(LeafSystem):
         self._i_rate = np.r_[np.asarray(ap.platform_q_index)[3:], nq + np.asarray(ap.platform_v_index)[3:]]
         noise = config.noise
         enc, lc, imu = config.encoders, config.load_cells, config.imu
-        self._sensors: dict[str, tuple[Any, Any, Any, NoiseStream]] = {
+        self._sensors: dict[str, tuple[_SensorTiming, Callable[..., Any], Any, NoiseStream]] = {
             "encoder_leg_lengths": (enc, self._measure_encoders, enc.resolution_m,
                                     NoiseStream(config.seed, 1, 6, enc.noise_std_m if noise else 0.0)),
             "load_cell_forces": (lc, self._measure_load_cells, lc.resolution_n,
