@@ -44,6 +44,22 @@ lock: $(BIN)/.installed
 drift:
 	@sh tools/drift $(LOCK) $(PYTHON)
 
+# An existing venv made with another Python than an explicit PYTHON= is refused, not silently reused.
+python-check:
+	@if [ -n "$(PYTHON)" ] && [ -x $(BIN)/python ]; then \
+	    want=$$(sh tools/find-python $(PYTHON)) || exit 1; \
+	    v() { "$$1" -c 'import sys; print("%d.%d" % sys.version_info[:2])'; }; \
+	    if [ "$$(v $$want)" != "$$(v $(BIN)/python)" ]; then \
+	        echo "$(VENV) uses Python $$(v $(BIN)/python), not $$(v $$want) of PYTHON=$(PYTHON): remove it (make clean VENV=$(VENV)) or choose another VENV=..."; \
+	        exit 1; \
+	    fi; \
+	fi
+
+venv: $(BIN)/.installed
+
+reproduce: $(BIN)/.installed
+	$(BIN)/antenna-drake reproduce --out $(OUT) --force
+
 lint: $(BIN)/.installed lint-only
 
 lint-only:
