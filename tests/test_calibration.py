@@ -64,6 +64,7 @@ def test_bad_input_names_argument(payload_scenario):
         calibrate(payload_scenario, [1.0], {}, frequency_model=spring_mass_model)
 
 
+@pytest.mark.slow
 def test_shipped_calibrated_scenario_is_the_fit():
     """paper_calibrated.yaml is what calibrate_paper() computes (not typed in), and it matches the fitted row."""
     from antenna_drake.analysis.modal import modal_analysis

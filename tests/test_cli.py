@@ -68,6 +68,7 @@ def test_standalone_scenario_file_must_give_every_mechanism_field(tmp_path):
     assert "base_scenario" in r.stderr
 
 
+@pytest.mark.slow
 def test_export_sdf_force_replaces_only_its_own_model(tmp_path):
     from antenna_drake.cli.export_sdf import SDF_MARKER
     from antenna_drake.scenario import load_scenario

@@ -53,6 +53,7 @@ def home_loop(calibrated):
     return build_path_loop(calibrated, "hold", nodes=(0.0,))
 
 
+@pytest.mark.slow
 def test_budget_wind_term_agrees_with_the_linear_loop(budget):
     """Simulated wind term (run with wind minus the same run without) against the loop frozen along the slew."""
     w = budget.contribution("wind")
@@ -64,6 +65,7 @@ def test_budget_wind_term_agrees_with_the_linear_loop(budget):
     assert 0 < gust.linear_max_deg < mean.linear_max_deg <= w.linear_max_deg + gust.linear_max_deg + 1e-12
 
 
+@pytest.mark.slow
 def test_budget_noise_term_agrees_with_the_loop_covariance(budget):
     """The simulated noise term's RMS against the stationary RMS of the loop driven by the readings' errors."""
     n = budget.contribution("noise")
@@ -71,6 +73,7 @@ def test_budget_noise_term_agrees_with_the_loop_covariance(budget):
     assert n.max_deg < 1e-3 * BOUND_DEG  # noise and quantisation are negligible here
 
 
+@pytest.mark.slow
 def test_contributions_combine_consistently_with_the_total(budget):
     """The chain adds up to the measured signal; max and RSS bracket the measured total as they must."""
     total = budget.runs["total"].rpy_error_deg
@@ -83,6 +86,7 @@ def test_contributions_combine_consistently_with_the_total(budget):
     assert budget.measured_max_deg <= BOUND_DEG
 
 
+@pytest.mark.slow
 def test_structural_term_is_linear_in_the_compliance(budget, calibrated):
     """A third stiffness (x1.5) lies on the line through the nominal and x2 servo runs (the budget's assumption)."""
     ideal = ideal_sensors(SensorsConfig())
@@ -108,6 +112,7 @@ def test_stiff_variant_holds_the_nominal_gains(calibrated):
         stiff_variant(calibrated, c, 10.0)
 
 
+@pytest.mark.slow
 def test_steady_wind_error_scales_with_v_squared_in_simulation(calibrated):
     """Without integral action a steady wind leaves an offset: simulated at 10 and 20 m/s, ratio 4, as predicted."""
     p_only = CascadeControllerConfig(integral_action=False)
@@ -124,6 +129,7 @@ def test_steady_wind_error_scales_with_v_squared_in_simulation(calibrated):
     assert final[20.0] > 1e-4  # a real offset (the integral's absence), not numerical noise
 
 
+@pytest.mark.slow
 def test_envelope_superposition_matches_a_simulation_at_another_speed(budget, calibrated):
     """The envelope predicts a 25 m/s run (not used to build it) from the no-wind run and the linear loop."""
     wind = WindConfig(mean_speed_m_s=25.0)
@@ -163,6 +169,7 @@ def test_stationary_std_matches_a_long_realisation(home_loop):
     np.testing.assert_allclose(e[1000:].std(axis=0), pred, rtol=0.05)
 
 
+@pytest.mark.slow
 def test_gust_rms_from_the_spectrum_matches_the_harmonic_realisation(home_loop, calibrated):
     """Stationary gust RMS (frequency response x Kaimal spectrum) against 60 s of the seeded gusts (pitch)."""
     wind = WindConfig(mean_speed_m_s=15.0, turbulence_intensity=0.05, seed=4)
@@ -175,6 +182,7 @@ def test_gust_rms_from_the_spectrum_matches_the_harmonic_realisation(home_loop, 
     assert pred == pytest.approx(sim_rms, rel=0.15)  # a 64-harmonic realisation, drag linearised
 
 
+@pytest.mark.slow
 def test_short_control_study_writes_consistent_tables(tmp_path):
     """reproduce --short --only control: every control table and figure, the numbers consistent across tables."""
     import csv

@@ -237,6 +237,7 @@ def sandbox(tmp_path_factory):
 
 @settings(max_examples=EXAMPLES_COMMAND_LINE, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@pytest.mark.slow
 @given(data=st.data())
 def test_fuzz_command_lines(sandbox, data):
     argv, out, must_refuse = data.draw(command_lines(sandbox))
@@ -310,6 +311,7 @@ def scenario_texts(draw):
 
 @settings(max_examples=EXAMPLES_SCENARIO, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@pytest.mark.slow
 @given(text=scenario_texts(), command=st.sampled_from([["info", "--json"], ["modal", "--method", "rigid_loop"]]))
 def test_fuzz_scenario_files(sandbox, text, command):
     path = sandbox / "new" / "scenario.yaml"

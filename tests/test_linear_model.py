@@ -73,6 +73,7 @@ def modal_results():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=[f"{n}-roll{r:g}" for n, r in CASES])
 def test_poles_equal_modal_eigenvalues(case, locked_models, modal_results):
     d, m = locked_models[case], modal_results[case]
@@ -131,6 +132,7 @@ def _python_control_margins(d, leg: int, Ts: float):
     return np.sort(20 * np.log10(np.atleast_1d(gm))), float(np.min(pm))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=[f"{n}-roll{r:g}" for n, r in CASES])
 def test_closed_loop_margins_equal_loop(case, tmp_path):
     name, roll = case

@@ -79,6 +79,7 @@ def _sim(s, disturbance, duration):
     return simulate_closed_loop(s, "hold", cfg, disturbance=disturbance)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("f_hz", [2.0, 9.0, "structural peak"])
 def test_sinusoidal_disturbance_amplitude_matches_the_linear_prediction(calibrated_loop, f_hz):
     """Steady pitch amplitude under a sinusoidal force at the centre of pressure: simulation against the loop model,
@@ -104,6 +105,7 @@ def test_sinusoidal_disturbance_amplitude_matches_the_linear_prediction(calibrat
     assert pred[0] < 1e-5 * pred[1] and pred[2] < 1e-5 * pred[1]
 
 
+@pytest.mark.slow
 def test_lightest_pole_is_seen_in_a_simulated_free_decay(calibrated_loop):
     """Poles identified from a simulated impulse response (matrix pencil) contain the predicted lightest pole."""
     s, cl, ctx, lp = calibrated_loop
@@ -124,6 +126,7 @@ def test_lightest_pole_is_seen_in_a_simulated_free_decay(calibrated_loop):
     assert f_id[k] == pytest.approx(light["frequency_hz"], rel=0.02)
 
 
+@pytest.mark.slow
 def test_loop_command_json_and_csv(tmp_path):
     out = tmp_path / "bode.csv"
     r = subprocess.run([sys.executable, "-m", "antenna_drake.cli", "loop", "--scenario", "paper_10t", "--json",

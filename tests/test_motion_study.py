@@ -120,6 +120,7 @@ def test_forces_cli_errors(capsys):
     assert "outside the workspace" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_k1", "paper_10t"])
 def test_open_loop_drake_tracks_closed_form_forces(name):
     """Closed-form forces fed open loop into the Drake plant (no leg springs, bushings 1e10 N/m

@@ -56,6 +56,7 @@ def test_predict_montecarlo_on_workers(main, capsys):
     (["--study", "table2", "--set", "legs.stifness_n_per_m=3e7"], "did you mean 'legs.stiffness_n_per_m'"),
     (["--study", "table2", "--uncertainty", "{bad}"], "unknown quantity 'base_radius'; did you mean 'base_radius_m'"),
 ])
+@pytest.mark.slow
 def test_predict_usage_errors_exit_2_with_one_line(args, message, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("quantities: [{parameter: base_radius, lower: 1, upper: 2, source: test}]\n")

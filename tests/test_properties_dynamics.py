@@ -1,6 +1,7 @@
 """Property-based tests over random geometries: closed-form against Drake actuator forces."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from strategies import poses_near_home, scenarios
@@ -10,6 +11,7 @@ from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.drake_dynamics import DrakeInverseDynamics
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_closed_form_equals_drake_on_random_geometries(data):

@@ -1,6 +1,7 @@
 """Property-based tests over random geometries (not only the default): kinematics."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from strategies import poses_near_home, scenarios
@@ -23,6 +24,7 @@ def test_forward_inverts_inverse_on_random_geometries(data):
     np.testing.assert_allclose(res.pose[0], X, atol=1e-8)
 
 
+@pytest.mark.slow
 @PROPERTY_SETTINGS
 @given(data=st.data())
 def test_jacobian_matches_finite_differences_on_random_geometries(data):

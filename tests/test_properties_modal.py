@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from strategies import poses_near_home, scenarios
@@ -11,6 +12,7 @@ from antenna_drake import kinematics as kin
 from antenna_drake.analysis.modal import ModalAnalyser
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data(), ratio=st.floats(1.1, 4.0))
 def test_frequencies_scale_with_sqrt_leg_stiffness(data, ratio):

@@ -92,6 +92,7 @@ def _check_incomplete(parent: Path, name: str) -> None:
 
 @pytest.mark.parametrize("argv, result, kills", [(SIMULATE, _simulate_result, 8), (REPRODUCE, _reproduce_result, 6)],
                          ids=["simulate", "reproduce"])
+@pytest.mark.slow
 def test_signals_at_random_moments_never_lose_or_corrupt_results(tmp_path, argv, result, kills):
     rng = np.random.default_rng(16)
     ref = tmp_path / "ref"

@@ -106,6 +106,7 @@ def test_reproduce_refuses_a_foreign_folder_even_with_force(tmp_path, capsys):
     assert _tree(tmp_path) == {"results": None, "results/paper.pdf": b"%PDF"}
 
 
+@pytest.mark.slow
 def test_second_run_on_one_out_is_refused_naming_the_first(tmp_path):
     """The issue's case: two simulate runs on one new --out. The first is paused while it holds the folder."""
     out = tmp_path / "run"
@@ -249,6 +250,7 @@ def test_no_static_equilibrium_exits_3_with_one_line(capsys, monkeypatch):
                                                 "residual force 610 N\n"
 
 
+@pytest.mark.slow
 def test_closed_stdout_is_not_a_traceback():
     p = subprocess.Popen([*CLI, "info", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     p.stdout.close()  # the reader went away (like `| head -0`)

@@ -8,6 +8,7 @@ from antenna_drake.io import OutputExistsError
 from antenna_drake.paper import reproduce
 
 
+@pytest.mark.slow
 def test_kinematics_study_writes_tables_figures_report(tmp_path):
     out = tmp_path / "res"
     summary = reproduce.run(reproduce.ReproduceOptions(out=out, short=True, only=("kinematics",)))
@@ -34,6 +35,7 @@ def test_refuses_non_empty_folder_without_force(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["res"]  # no temporary folder left behind
 
 
+@pytest.mark.slow
 def test_failed_run_leaves_previous_results_intact(tmp_path, monkeypatch):
     out = tmp_path / "res"
     reproduce.run(reproduce.ReproduceOptions(out=out, short=True, only=("kinematics",)))
@@ -49,6 +51,7 @@ def test_failed_run_leaves_previous_results_intact(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
 
 
+@pytest.mark.slow
 def test_full_reproduce_short_writes_every_artifact(tmp_path):
     """Every study runs; the tables and figures of Tables 2-4, the tracking error, Figs. 5 and 7-12 exist."""
     out = tmp_path / "all"

@@ -4,6 +4,8 @@ import csv
 import subprocess
 import sys
 
+import pytest
+
 from antenna_drake.cli import main
 
 
@@ -34,6 +36,7 @@ def test_linearize_controller_without_closed_loop_is_refused(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_run_yaml_of_a_relative_scenario_reruns_bit_identically_from_another_folder(tmp_path):
     import json
     from pathlib import Path

@@ -100,6 +100,7 @@ def test_every_package_of_the_source_tree_is_installed():
     assert found - listed == set()
 
 
+@pytest.mark.slow
 def test_model_found_after_non_editable_install(tmp_path):
     """`pip install .` (no -e) into a fresh target must ship the SDF and scenarios."""
     import os

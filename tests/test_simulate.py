@@ -42,6 +42,7 @@ def _run(name, case):
     return r
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_calibrated", "paper_10t"])
 def test_paper_maneuver_in_20_m_s_wind_with_model_error_and_noise_meets_the_paper_bound(name):
     r = _run(name, "requirement")
@@ -85,6 +86,7 @@ def test_cli_config_takes_a_shipped_run_by_name(tmp_path, capsys):
     assert "no shipped run of that name" in err and "hold_wind20" in err and not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_integral_action_removes_the_steady_wind_offset():
     """Issue requirement: final_tracking_error_deg <= 0.005 after 3 s of steady 20 m/s wind; P-only is far worse."""
     i = _run("paper_calibrated", "hold_integral").summary
@@ -104,6 +106,7 @@ def test_paper_law_acting_through_series_elastic_legs_goes_unstable():
     assert f.time_s < 1.0 and e.value.result.summary["max_tracking_error_deg"] > 10 * PAPER_BOUND_DEG / 10
 
 
+@pytest.mark.slow
 def test_first_round_plant_and_law_are_kept_for_comparison():
     """ideal_force legs + exact state: the first round's tiny error, and the leg PD law >= 10 x worse."""
     id_ = _run("paper_k1", "legacy_nominal").summary
@@ -112,6 +115,7 @@ def test_first_round_plant_and_law_are_kept_for_comparison():
     assert pd["max_tracking_error_deg"] >= 10 * id_["max_tracking_error_deg"]
 
 
+@pytest.mark.slow
 def test_cli_simulate_writes_logs_and_refuses_non_empty_folder(tmp_path, capsys):
     from antenna_drake.cli import main
 
@@ -191,6 +195,7 @@ def test_cli_bad_arguments_name_the_option(argv, msg, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_meshcat_option_writes_self_contained_animation(tmp_path):
     """--meshcat is optional and headless: it records the run and writes one HTML file."""
     import subprocess

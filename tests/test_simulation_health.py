@@ -245,6 +245,7 @@ def test_cli_force_replaces_the_folder_as_a_whole(tmp_path, capsys):
     assert [p.name for p in mine.iterdir()] == ["notes.txt"] and (mine / "notes.txt").read_text() == "old"
 
 
+@pytest.mark.slow
 def test_killed_run_keeps_previous_results_and_saves_marked_partial_log(tmp_path, capsys):
     from antenna_drake.cli import main
 
@@ -286,6 +287,7 @@ def test_killed_run_keeps_previous_results_and_saves_marked_partial_log(tmp_path
     assert np.all(np.diff(logs["time_s"]) > 0) and logs["time_s"][0] == 0.0
 
 
+@pytest.mark.slow
 def test_same_inputs_give_identical_numbers(tmp_path, capsys):
     from antenna_drake.cli import main
 

@@ -74,6 +74,7 @@ def test_a_plant_too_stiff_for_explicit_steps_is_refused_naming_the_remedy():
         st.reference_simulator_config(stiff, series_spring_stiffness(s.legs.stiffness_n_per_m, 1e13), 1e-3, True)
 
 
+@pytest.mark.slow
 def test_reference_mode_tracks_like_the_implicit_third_order_scheme():
     """The default (semi-explicit Euler, 4 steps per period) against radau3 at 1 ms: the same pointing error."""
     s = load_scenario("paper_calibrated")

@@ -243,6 +243,7 @@ def test_interrupted_sweep_resumes_and_recomputes_only_unfinished_chunks(tmp_pat
 # ----------------------------------------------------------------------
 # Parallel execution: local processes and a dask.distributed LocalCluster
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 def test_process_pool_and_dask_local_cluster_give_results_identical_to_the_local_run(tmp_path, scenario_k1):
     from distributed import Client, LocalCluster
 
@@ -390,6 +391,7 @@ def test_tracking_metric_runs_one_closed_loop_per_scenario(tmp_path, scenario_k1
     assert d["closed_loop_max_force_n"][heavy][0] - d["closed_loop_max_force_n"][light][0] > 300 * 9.81 / 6
 
 
+@pytest.mark.slow
 def test_cli_sweep_interrupted_by_ctrl_c_resumes_from_its_finished_chunks(tmp_path, scenario_k1):
     import signal
     import subprocess

@@ -26,6 +26,7 @@ SPEC = ["roll_deg=-20:20:41", "pitch_deg=-2:2:3"]  # 123 samples
 # ----------------------------------------------------------------------
 # Local worker processes
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["fork", "spawn"])
 def test_local_workers_start_only_when_they_pay_and_give_the_in_process_result(tmp_path, scenario_k1,
                                                                                monkeypatch, method):
@@ -63,6 +64,7 @@ def test_a_worker_starts_only_when_the_remaining_serial_time_exceeds_twice_its_s
         assert f"{expected} extra worker" in ex.decision
 
 
+@pytest.mark.slow
 def test_a_local_worker_that_dies_has_its_chunks_recomputed(tmp_path, scenario_k1, capsys, monkeypatch):
     from antenna_drake.sweep.executors import ACTIVE_PIDS
 
@@ -88,6 +90,7 @@ def test_a_local_worker_that_dies_has_its_chunks_recomputed(tmp_path, scenario_k
 # ----------------------------------------------------------------------
 # Dask: lost workers, lost scheduler
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 def test_dask_worker_and_scheduler_loss(tmp_path, scenario_k1):
     spec = sw.make_spec(SPEC)
     metrics = [sw.KinematicsMetric(), SlowRoll(0.004)]
@@ -259,6 +262,7 @@ def _kill_and_rerun(cmd, out: Path, ref: bytes, t_kill: float, sig: int) -> dict
     return {"returncode": p.returncode, "t_kill": t_kill}
 
 
+@pytest.mark.slow
 def test_killing_sweep_at_random_moments_then_rerunning_gives_the_uninterrupted_result(tmp_path, scenario_k1):
     rng = np.random.default_rng(20261216)
     grid = ["--grid", "roll_deg=-20:20:21", "--grid", "pitch_deg=-20:20:21"]  # 441 samples, modal

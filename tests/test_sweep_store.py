@@ -196,6 +196,7 @@ def test_force_replaces_only_a_sweep_file_and_refuses_fifos_devices_links_folder
     assert len(own.read_text().splitlines()) == 4
 
 
+@pytest.mark.slow
 def test_unwritable_paths_are_refused_before_any_work_and_a_full_disk_mid_run_keeps_the_chunks(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
@@ -234,6 +235,7 @@ def test_a_disk_without_room_for_the_sweep_is_refused_before_any_work(tmp_path, 
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_out_is_refused_naming_the_holder(tmp_path, scenario_k1):
     out = tmp_path / "locked.csv"
     holder = store.OutputLock(out)  # what a running sweep holds
@@ -272,6 +274,7 @@ def test_leftovers_of_a_killed_run_are_reported_and_cleaned_and_the_umask_is_res
     assert stat.S_IMODE(newest.stat().st_mode) == 0o640
 
 
+@pytest.mark.slow
 def test_num_samples_in_json_is_the_number_of_rows_written(tmp_path):
     out = tmp_path / "n.csv"
     r = _cli(["--grid", "pitch_deg=-5:5:7", "--chunk-size", "4", "--out", str(out), "--json"])

@@ -47,6 +47,7 @@ def _frequency_study():
                  [Entry("lateral", "lateral_hz", "Hz"), Entry("heave", "heave_hz", "Hz")])
 
 
+@pytest.mark.slow
 def test_linearized_and_montecarlo_bands_agree_for_a_frequency(scenario_k1):
     """Normal inputs, a near-linear output: the 2.5/97.5 % points agree within 10 % of the band width."""
     inputs = build_input_model(scenario_k1, _geometry_config(), {})
@@ -75,6 +76,7 @@ def test_linearized_band_scales_with_the_ranges_and_vanishes_with_them(scenario_
     np.testing.assert_allclose(np.array(stds[1]) / np.array(stds[0]), 0.5, rtol=0.02)
 
 
+@pytest.mark.slow
 def test_calibrated_band_shrinks_to_zero_when_every_range_does():
     """paper_calibrated, Table 2 study: zero-width ranges and exact frequencies leave no band at all."""
     from antenna_drake.config.uncertainty import load_uncertainty
@@ -92,6 +94,7 @@ def test_calibrated_band_shrinks_to_zero_when_every_range_does():
     assert min(r.linearized.std for r in full.results) > 0
 
 
+@pytest.mark.slow
 def test_seeded_reruns_are_identical():
     from antenna_drake.paper.predictions import predict
 

@@ -310,6 +310,7 @@ def test_wind_wrench_generalized_force_map_matches_drake(scenario_k1, rng):
 # ---------------------------------------------------------------------------------------------
 # Gusts
 # ---------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_gust_variance_matches_the_kaimal_band_integral():
     cfg = WindConfig(num_gust_components=400, gust_min_frequency_hz=0.05, gust_max_frequency_hz=5.0)
     t = np.arange(0.0, 4000.0, 0.05)
