@@ -1,7 +1,7 @@
 """Closed-loop requirements (issue 12) on the series-elastic plant with sensors, and the first round's plant.
 
 Requirement runs (the issue's numbers, never tuned to): the `paper` maneuver with 20 m/s wind, the
-controller's model 20 % heavy and sensor noise on, for paper_calibrated and paper_10t; the `hold`
+controller's model wrong (20 % heavy, legs 10 % soft, joints 50 um off) and sensor noise on, for paper_calibrated and paper_10t; the `hold`
 maneuver against a steady 20 m/s wind (integral action, and the P-only figure beside it).
 """
 
@@ -48,6 +48,12 @@ def test_paper_maneuver_in_20_m_s_wind_with_model_error_and_noise_meets_the_pape
     s = r.summary
     assert r.complete and s["leg_model"] == "series_elastic" and s["controller"] == "cascade"
     assert s["max_tracking_error_deg"] <= PAPER_BOUND_DEG
+    # judged on the boresight (the angle between commanded and actual dish axis), with the run's model error
+    from antenna_drake.uncertainty.model_error import boresight_of_logs
+
+    assert boresight_of_logs(r.logs)["max_boresight_error_deg"] <= PAPER_BOUND_DEG
+    me = s["model_error"]
+    assert me["leg_stiffness"] <= -0.1 and me["joint_position_m"] >= 5e-5 and me["payload_mass"] >= 0.2
     assert not s["saturated"]
     # The 20 m/s wind was acting: the logged force averages the steady (gust-free) force of the wind model
     # along the logged poses within 25 % of its size (2 s of gusts average out only roughly: 13 % seen).

@@ -77,6 +77,17 @@ def _fmt(x) -> str:
     return "n/a" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.5g}"
 
 
+def _model_error_bias(args) -> dict:
+    """The steady bias of each model-error term alone at the edge of its range (control study)."""
+    from antenna_drake.config.uncertainty import load_uncertainty
+    from antenna_drake.paper.predictions import default_uncertainty_path
+    from antenna_drake.scenario import load_scenario
+    from antenna_drake.uncertainty.model_error import bias_per_term, range_edges
+
+    edges = range_edges(load_uncertainty(args.uncertainty or default_uncertainty_path()))
+    return bias_per_term(load_scenario(args.scenario, args.overrides), edges)
+
+
 def run(args) -> CommandResult:
     from antenna_drake.paper.predictions import predict
 
@@ -94,6 +105,9 @@ def run(args) -> CommandResult:
                 workers=args.workers, scheduler=args.scheduler)
     d = p.to_dict()
     d["scenario"] = args.scenario
+    bias = _model_error_bias(args) if args.study == "control" else None
+    if bias is not None:
+        d["model_error_bias"] = bias
     lines = [f"{d['title']} - scenario {args.scenario}, method {d['method']}, {d['samples']} draws (seed "
              f"{d['seed']}, {d['num_ok']} evaluated), {d['wall_time_s']:.1f} s",
              f"{'entry':<40}{'nominal':>11}{'mean':>11}{'std':>10}{'p2.5':>11}{'p97.5':>11}{'paper':>11}  inside"]
@@ -105,5 +119,9 @@ def run(args) -> CommandResult:
         lines.append("draws not evaluated: " + ", ".join(f"{k}: {v}" for k, v in d["failures"].items()))
     lines.append("largest contributors (mean variance share): " +
                  ", ".join(f"{r['parameter']} {r['mean_variance_share']:.2f}" for r in d["ranking"][:5]))
+    if bias is not None:
+        lines.append(f"steady boresight bias of each model-error term alone (range edge; {bias['maneuver']} "
+                     f"maneuver, then {bias['hold_s']:g} s hold, no wind or noise): " +
+                     ", ".join(f"{r['term']} {r['value']} -> {r['bias_deg']:.3g} deg" for r in bias["terms"]))
     lines += d["notes"]
     return CommandResult(d, "\n".join(lines))

@@ -86,6 +86,37 @@ _FLAG_FIELDS = {
 }
 
 
+def _model_error_fields() -> tuple[str, ...]:
+    from antenna_drake.config.model_error import FIELDS
+
+    return FIELDS
+
+
+def _apply_model_error_flags(run, args):
+    """``run`` with each ``--model-error KEY=VALUE`` applied (a --set of the same field beside it exits 2)."""
+    from antenna_drake.config.run import apply_run_override
+
+    given = args.model_error or []
+    seen: dict[str, str] = {}
+    for item in given:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not value.strip():
+            raise UsageError(f"--model-error {item}: give KEY=VALUE, e.g. leg_stiffness=-0.1")
+        if key not in _model_error_fields():
+            raise UsageError(f"--model-error {item}: unknown key {key!r}; allowed: {', '.join(_model_error_fields())}")
+        if key in seen:
+            raise UsageError(f"--model-error {seen[key]} and --model-error {item} both set model_error.{key}; "
+                             "give one of them")
+        seen[key] = item
+        for other in getattr(args, "overrides", []) or []:
+            k = ".".join(p.strip() for p in other.split("=", 1)[0].strip().split("."))
+            if k in ("model_error", f"model_error.{key}"):
+                raise UsageError(f"--model-error {item} and --set {other} both set model_error.{key}; give one of them")
+        run = apply_run_override(run, f"model_error.{key}={value.strip()}")
+    return run
+
+
 def _check_set_against_flags(args, item: str) -> None:
     """A --set naming a field (or its section) that a given flag also sets exits 2: give one of them."""
     key = ".".join(p.strip() for p in item.split("=", 1)[0].strip().split("."))
@@ -140,6 +171,10 @@ def add_arguments(parser):
                         help="sensors without random noise (quantisation and latency stay)")
     parser.add_argument("--model-scale", type=finite_float("--model-scale", 0.1, 10.0), default=None,
                         help="scale of the controller's platform/payload mass and inertia (model error), [0.1, 10]")
+    parser.add_argument("--model-error", action="append", default=None, metavar="KEY=VALUE", dest="model_error",
+                        help="a term of the controller's model error (repeatable), e.g. leg_stiffness=-0.1, "
+                             "joint_position_m=5e-5, payload_mass=0.2, leg_temperature_difference_k=5; keys: "
+                             + ", ".join(_model_error_fields()) + " (docs/model_error_and_friction.md)")
     parser.add_argument("--bushing-stiffness", type=finite_float("--bushing-stiffness", 1e6, 1e13), default=None,
                         metavar="N_PER_M", help="bushing stiffness of the simulated plant, N/m, [1e6, 1e13] "
                                                 "(default: chosen from the model by the closure-separation rule)")
@@ -227,6 +262,7 @@ def resolve_run(args):
                                           noise=False if args.no_sensor_noise else s.noise)
     if args.model_scale is not None:
         run.model_scale = args.model_scale
+    run = _apply_model_error_flags(run, args)
     if args.bushing_stiffness is not None:
         run.bushing_stiffness_n_per_m = args.bushing_stiffness
     h = run.health
@@ -330,7 +366,8 @@ def run(args) -> CommandResult:
             if failure is not None and had_content:
                 stage.target = free_sibling(out, ".incomplete")  # never replace results by an incomplete run
             names = write_results(result, stage.path, scenario, plots=cfg.plots, run_yaml=run_to_yaml(cfg),
-                                  extra_metadata={"model_scale": cfg.model_scale, "command": "simulate",
+                                  extra_metadata={"model_scale": cfg.model_scale,
+                                                  "model_error": cfg.model_error.as_dict(), "command": "simulate",
                                                   "options": options})
             if meshcat is not None:
                 names["animation"] = write_animation_html(meshcat, stage.path / "animation.html")
@@ -368,6 +405,7 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
     data.update({"scenario": scenario.name, "maneuver": maneuver.name, "leg_model": setup["leg_model"],
                  "controller": setup["controller"], "law": setup["controller"], "wind": wind is not None,
                  "wind_speed_m_s": None if wind is None else wind.mean_speed_m_s, "model_scale": cfg.model_scale,
+                 "model_error": cfg.model_error.as_dict(),
                  "sensor_noise": cfg.sensors.noise, "derived_gains": setup.get("derived_gains", {}),
                  "mode": s.get("mode"), "integrator": setup.get("integrator"),
                  "complete": failure is None, "failure": None if failure is None else failure.as_dict(),

@@ -10,6 +10,7 @@ Like Drake's ``hardware_sim`` scenarios, a run file holds the whole run::
     wind: {mean_speed_m_s: 20.0, turbulence_intensity: 0.15, direction_deg: 0.0}
     sensors: {noise: true, seed: 1}
     health: {max_saturation_time_s: 0.1}
+    model_error: {leg_stiffness: -0.1, joint_position_m: 5.0e-5, payload_mass: 0.2}
     # simulator_config: {integration_scheme: radau3, max_step_size: 1.0e-3, use_error_control: false}
 
 ``simulate --config RUN.yaml`` loads it (strictly: unknown or duplicate keys,
@@ -38,6 +39,7 @@ from antenna_drake.config.controllers import (
 )
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.maneuver import MANEUVERS, ManeuverConfig
+from antenna_drake.config.model_error import ModelErrorConfig
 from antenna_drake.config.scenario import LEG_MODELS
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.validation import ConfigError
@@ -107,6 +109,8 @@ class SimulationConfig:
     wind: WindConfig | None = None
     # Limits checked during the run.
     health: HealthLimits = field(default_factory=HealthLimits)
+    # What the controller is told wrong (antenna_drake.config.model_error); the plant keeps the scenario's values.
+    model_error: ModelErrorConfig = field(default_factory=ModelErrorConfig)
 
     def resolved_simulator_config(self) -> SimulatorConfig | None:
         """``simulator_config`` with the legacy overrides applied (None: the step rule chooses)."""
@@ -126,6 +130,7 @@ class SimulationConfig:
         """Raise ConfigError naming the first field outside its allowed range."""
         self.health.validate()
         self.sensors.validate()
+        self.model_error.validate()
         v.choice(self.mode, "mode", SIMULATION_MODES)
         if self.duration_s is not None:
             v.in_range(self.duration_s, "duration_s", 0.0, 3600.0, "s", lo_open=True)
@@ -180,7 +185,8 @@ class RunConfig(SimulationConfig):
     maneuver: str = "paper"
     # A maneuver of this run's own.
     custom_maneuver: ManeuverConfig | None = None
-    # The controller's model: platform and payload mass and inertia times this (model error), 1.
+    # The controller's model: platform and payload mass and inertia times this (model error), 1 (the same as
+    # model_error.payload_mass = model_scale - 1; give one of them).
     model_scale: float = 1.0
     # Write the PNG plots of the run (tracking error, actuator forces): about 1 s of the process (matplotlib),
     # so only when asked (simulate --plots).
@@ -196,6 +202,10 @@ class RunConfig(SimulationConfig):
         else:
             move_s = self.custom_maneuver.to_maneuver().move_duration_s
         v.in_range(self.model_scale, "model_scale", 0.1, 10.0)
+        if self.model_scale != 1.0 and self.model_error.payload_mass != 0.0:
+            raise ConfigError(f"model_scale = {self.model_scale:g} and model_error.payload_mass = "
+                              f"{self.model_error.payload_mass:g} both set the model's mass; give one of them "
+                              f"(model_scale = 1 + payload_mass)")
         v.boolean(self.plots, "plots")
         from antenna_drake.config.plausibility import check_run
 

@@ -284,6 +284,7 @@ def build_closed_loop(
     controller_scenario=None,
     disturbance=None,
     health: HealthLimits | None = None,
+    sensor_errors=None,
 ) -> ClosedLoop:
     """Build the closed-loop diagram for ``scenario`` (the simulated plant) and ``maneuver``.
 
@@ -308,6 +309,8 @@ def build_closed_loop(
         sinusoidal test force).
     health : limits of a :class:`~antenna_drake.control.health.HealthMonitor` added to the diagram
         (None: none; ``simulate_closed_loop`` always adds one).
+    sensor_errors : what the sensors read wrong (:class:`antenna_drake.control.model_error.SensorErrors`;
+        None: exact scale and no thermal growth).
     """
     from antenna_drake.closed_form import ClosedFormModel
 
@@ -332,7 +335,7 @@ def build_closed_loop(
 
     drive = add_actuator_drive(builder, ap, coulomb=coulomb) if se else None
     applied_port = drive.applied_force_output if drive is not None else None
-    sensor_sys = builder.AddSystem(SensorSuite(ap, sensors))
+    sensor_sys = builder.AddSystem(SensorSuite(ap, sensors, sensor_errors))
     builder.Connect(state_port, sensor_sys.GetInputPort("plant_state"))
 
     cctx = None

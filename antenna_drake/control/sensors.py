@@ -170,6 +170,8 @@ class SensorSuite(LeafSystem):
     ----------
     ap : the plant (:class:`antenna_drake.plant.AntennaPlant`).
     config : :class:`~antenna_drake.config.sensors.SensorsConfig`.
+    errors : optional :class:`antenna_drake.control.model_error.SensorErrors`: scale factors of the encoders
+        and load cells, and the legs' thermal growth the encoders do not see (None: exact).
 
     Input ports
     -----------
@@ -177,11 +179,17 @@ class SensorSuite(LeafSystem):
     actuator_force : 6, N, the applied actuator forces (read by the load cells of locked-actuator legs)
     """
 
-    def __init__(self, ap, config: SensorsConfig):
+    def __init__(self, ap, config: SensorsConfig, errors=None):
         super().__init__()
         config.validate()
         self.set_name("sensors")
         self._ap = ap
+        self._errors = errors
+        # Encoder reading = home - offset + s_e (l - home); load cell = s_l f (errors None: the exact formulas).
+        self._enc_home = np.asarray(ap.home_lengths_m, float) - (
+            0.0 if errors is None else np.asarray(errors.length_offset_m, float))
+        self._s_enc = 1.0 if errors is None else 1.0 + float(errors.encoder_scale)
+        self._s_lc = 1.0 if errors is None else 1.0 + float(errors.load_cell_scale)
         self._config = config
         self._nq = ap.plant.num_positions()
         nq, nv = self._nq, ap.plant.num_velocities()
@@ -235,11 +243,23 @@ class SensorSuite(LeafSystem):
         if not self._ap.series_elastic or any(
                 f != self._measure_encoders and f != self._measure_load_cells for f in fns):
             return None
-        home = [float(h) for h in self._ap.home_lengths_m]
+        home = [float(h) for h in self._enc_home]
         i_act = [int(i) for i in self._i_actuator]
         i_q, i_v = [int(i) for i in self._i_spring_q], [int(i) for i in self._i_spring_v]
         nk, c = -self._k, self._c
         parts = [("e" if f == self._measure_encoders else "l") for f in fns]
+        if self._errors is not None:
+            se, sl = self._s_enc, self._s_lc
+
+            def measure_with_errors(x: list) -> list:
+                out: list = []
+                for part in parts:
+                    if part == "e":
+                        out += [h + se * x[i] for h, i in zip(home, i_act)]
+                    else:
+                        out += [sl * (nk * x[i] - c * x[j]) for i, j in zip(i_q, i_v)]
+                return out
+            return measure_with_errors
 
         def measure(x: list) -> list:
             out: list = []
@@ -259,13 +279,18 @@ class SensorSuite(LeafSystem):
     def _measure_encoders(self, x, context):
         ap = self._ap
         if not ap.series_elastic:
-            return ap.leg_lengths_from_q(x[: self._nq])
-        return ap.home_lengths_m + x[self._i_actuator]
+            lengths = ap.leg_lengths_from_q(x[: self._nq])
+            if self._errors is None:
+                return lengths
+            return self._enc_home + self._s_enc * (lengths - ap.home_lengths_m)
+        if self._errors is None:
+            return ap.home_lengths_m + x[self._i_actuator]
+        return self._enc_home + self._s_enc * x[self._i_actuator]
 
     def _measure_load_cells(self, x, context):
         if not self._ap.series_elastic:
-            return np.asarray(self._force.Eval(context), float)
-        return -self._k * x[self._i_spring_q] - self._c * x[self._i_spring_v]
+            return self._s_lc * np.asarray(self._force.Eval(context), float)
+        return self._s_lc * (-self._k * x[self._i_spring_q] - self._c * x[self._i_spring_v])
 
     def _measure_attitude(self, x, context):
         X = x[self._ap.platform_q_index]
@@ -281,7 +306,7 @@ class SensorSuite(LeafSystem):
         out = {}
         for name, (_, fn, _, _) in self._sensors.items():
             if name == "load_cell_forces" and not self._ap.series_elastic:
-                out[name] = np.zeros(6) if actuator_force is None else np.asarray(actuator_force, float)
+                out[name] = np.zeros(6) if actuator_force is None else self._s_lc * np.asarray(actuator_force, float)
             else:
                 out[name] = fn(x, context)
         return out

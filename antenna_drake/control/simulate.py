@@ -146,6 +146,13 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
     plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
+    from antenna_drake.control.model_error import controller_scenario as model_scenario
+    from antenna_drake.control.model_error import sensor_errors
+
+    if controller_model is None:  # the model error applies to the controller's scenario (the plant stays the truth)
+        base = scenario if controller_scenario is None else controller_scenario
+        erroneous = model_scenario(base, config.model_error)
+        controller_scenario = controller_scenario if erroneous is None else erroneous
     health_limits = config.health
     if config.mode == "fast" and config.resolved_simulator_config() is None:
         from antenna_drake.control.stepping import fast_health_limits
@@ -157,7 +164,7 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                            leg_springs=config.leg_springs, coulomb=config.coulomb_friction,
                            log_period_s=config.log_period_s, meshcat=meshcat,
                            controller_scenario=controller_scenario, disturbance=disturbance,
-                           health=health_limits)
+                           health=health_limits, sensor_errors=sensor_errors(scenario, config.model_error))
     sim = Simulator(cl.diagram)
     ctx = sim.get_mutable_context()
     cl.initialize(ctx, scenario.home_pose)
@@ -206,6 +213,7 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                     "requested_duration_s": float(duration), "leg_model": setup["leg_model"],
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
     summary["mode"] = config.mode if config.resolved_simulator_config() is None else "custom"
+    summary["model_error"] = config.model_error.as_dict()
     result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure,
                               monitor.resolved_limits(), setup)
     if failure is not None:
@@ -234,6 +242,7 @@ def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs)
         maneuver = (run.custom_maneuver.to_maneuver() if run.custom_maneuver is not None
                     else get_maneuver(run.maneuver))
     ctrl_scenario = scaled_model_scenario(scenario, run.model_scale) if run.model_scale != 1.0 else None
+    # (run.model_error is applied over it by simulate_closed_loop)
     return simulate_closed_loop(scenario, maneuver, run, controller_scenario=ctrl_scenario, **kwargs)
 
 

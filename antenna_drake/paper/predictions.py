@@ -149,12 +149,17 @@ def control_study(controller_scenario=None, duration_s: float | None = None) -> 
     nominal scenario, as :func:`predict` sets it: a controller designed for the
     assumed values flying the uncertain mechanism).
     """
+    from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
+
     metric = ClosedLoopMetric("paper", duration_s, controller_scenario)
-    units = {"max_tracking_error_deg": "deg", "max_position_error_m": "m", "max_actuator_force_n": "N"}
-    entries = [Entry(f"control.{c}", c, units[c],
-                     note=f"the paper reports a bound of +-{pv.TRACKING_ERROR_BOUND_DEG:g} deg"
-                     if c == "max_tracking_error_deg" else "") for c in metric.columns]
-    return Study("control", "Closed-loop tracking of the paper maneuver", metric, entries)
+    units = {"max_boresight_error_deg": "deg", "max_tracking_error_deg": "deg", "max_position_error_m": "m",
+             "max_actuator_force_n": "N"}
+    notes = {"max_boresight_error_deg": f"the requirement: at most {pv.TRACKING_ERROR_BOUND_DEG:g} deg (the paper's bound)",
+             "max_tracking_error_deg": "the largest roll/pitch/yaw component"}
+    entries = [Entry(f"control.{c}", c, units[c], note=notes.get(c, "")) for c in metric.columns]
+    return Study("control", "Closed-loop pointing of the paper maneuver", metric, entries, dict(STUDY_PARAMETERS),
+                 notes=["the controller's model error (model_error_* quantities) drawn beside the plant's assumed "
+                        "quantities; joint displacements in the directions of seed 0"])
 
 
 def make_study(name: str, **options) -> Study:
@@ -243,4 +248,7 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
 
 
 #: Parameters of every study here (an uncertainty file may list them all; each study takes its own).
-ALL_STUDY_PARAMETERS = ("swing_period_s", "added_load_com_z_m")
+ALL_STUDY_PARAMETERS = ("swing_period_s", "added_load_com_z_m", "model_error_payload_mass", "model_error_leg_stiffness",
+                        "model_error_reflected_mass", "model_error_friction", "model_error_encoder_scale",
+                        "model_error_load_cell_scale", "model_error_joint_position_m",
+                        "model_error_leg_temperature_difference_k")

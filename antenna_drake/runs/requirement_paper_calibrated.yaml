@@ -1,9 +1,15 @@
 # The paper maneuver (roll 5, pitch 10, yaw 10 deg in 2 s, assumed profile) on the calibrated antenna in a
-# gusty 20 m/s wind, the controller's model of platform and payload 20 % heavy (model error), sensor noise on.
-# Requirement (issue 12): max_tracking_error_deg <= 0.05, the paper's bound.
+# gusty 20 m/s wind, sensor noise on, and a controller told the mount wrong (model error): platform and payload
+# 20 % heavy, legs 10 % softer than the plant's, every joint centre 50 um off (seeded directions). The other
+# terms (thermal expansion, sensor scales, friction, reflected mass) are propagated by predict --study control.
+# Requirement: the boresight error (angle between commanded and actual dish axis) <= 0.05 deg, the paper's bound.
 #   antenna-drake simulate --config requirement_paper_calibrated --out run_cal --json
 scenario: paper_calibrated
 maneuver: paper
-model_scale: 1.2
+model_error:
+  payload_mass: 0.2
+  leg_stiffness: -0.1
+  joint_position_m: 5.0e-5
+  joint_position_seed: 1
 wind: {mean_speed_m_s: 20.0, turbulence_intensity: 0.15, seed: 3}
 sensors: {noise: true, seed: 0}

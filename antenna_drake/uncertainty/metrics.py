@@ -211,11 +211,12 @@ class ReachableRangeMetric(StudyMetric):
 
 
 #: Columns of :func:`closed_loop_metrics`.
-CLOSED_LOOP_COLUMNS = ("max_tracking_error_deg", "max_position_error_m", "max_actuator_force_n")
+CLOSED_LOOP_COLUMNS = ("max_boresight_error_deg", "max_tracking_error_deg", "max_position_error_m",
+                       "max_actuator_force_n")
 
 
 def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = None,
-                        controller_scenario=None, *, wind=None, sensors=None) -> dict[str, float]:
+                        controller_scenario=None, *, wind=None, sensors=None, model_error=None) -> dict[str, float]:
     """Closed-loop metrics of the plant ``scenario`` flying ``maneuver`` (a name or a Maneuver).
 
     The one place that runs the loop here.
@@ -223,33 +224,46 @@ def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = N
     ``simulate``'s default closed loop (series-elastic legs, sensors, the cascade controller) on the
     plant ``scenario``. The controller is designed for ``controller_scenario`` (default: the plant
     itself): its gains, derived from that scenario's modes, and its model both come from it, as for a
-    controller designed for the assumed values flying the drawn mechanism. ``wind``: a
-    :class:`~antenna_drake.config.wind.WindConfig` (default none); ``sensors``: a
-    :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). Reads the run's
-    summary (:func:`antenna_drake.loop_analysis.runs.run_one`).
+    controller designed for the assumed values flying the drawn mechanism; ``model_error`` (a
+    :class:`~antenna_drake.config.model_error.ModelErrorConfig`, default none) is applied over it.
+    ``wind``: a :class:`~antenna_drake.config.wind.WindConfig` (default none); ``sensors``: a
+    :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). The boresight error
+    is :func:`antenna_drake.pointing.boresight_summary` of the run's desired and true attitude.
     """
+    from antenna_drake.config.model_error import ModelErrorConfig
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.config.sensors import SensorsConfig
-    from antenna_drake.loop_analysis.runs import RunSpec, run_one
+    from antenna_drake.control.simulate import simulate_closed_loop
+    from antenna_drake.uncertainty.model_error import boresight_of_logs
 
-    cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors)
-    sm = run_one(RunSpec("closed_loop_metrics", scenario, cfg, controller_scenario, maneuver)).summary
-    return {"max_tracking_error_deg": float(sm["max_tracking_error_deg"]),
+    cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors,
+                           model_error=ModelErrorConfig() if model_error is None else model_error)
+    r = simulate_closed_loop(scenario, maneuver, cfg, controller_scenario=controller_scenario)
+    sm = r.summary
+    return {"max_boresight_error_deg": float(boresight_of_logs(r.logs)["max_boresight_error_deg"]),
+            "max_tracking_error_deg": float(sm["max_tracking_error_deg"]),
             "max_position_error_m": float(sm["max_position_error_m"]),
             "max_actuator_force_n": float(sm["max_actuator_force_n"])}
 
 
 class ClosedLoopMetric(StudyMetric):
     """The :func:`closed_loop_metrics` of each drawn plant, the controller's model ``controller_scenario``
-    (None: each plant's own). Seconds per evaluation."""
+    (None: each plant's own) with the draw's model error (the ``model_error_*`` study parameters of
+    :mod:`antenna_drake.uncertainty.model_error`). Seconds per evaluation."""
 
     name = "closed_loop"
     columns = CLOSED_LOOP_COLUMNS
 
     def __init__(self, maneuver: str = "paper", duration_s: float | None = None, controller_scenario=None):
+        from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
+
         super().__init__()
         self.maneuver, self.duration_s = str(maneuver), duration_s
         self.controller_scenario = controller_scenario
+        self.study_parameters = {k: float(p.nominal) for k, p in STUDY_PARAMETERS.items()}
 
     def compute(self, scenario, values):
-        return closed_loop_metrics(scenario, self.maneuver, self.duration_s, self.controller_scenario)
+        from antenna_drake.uncertainty.model_error import model_error_from_values
+
+        return closed_loop_metrics(scenario, self.maneuver, self.duration_s, self.controller_scenario,
+                                   model_error=model_error_from_values(values))

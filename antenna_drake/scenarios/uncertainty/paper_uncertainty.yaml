@@ -63,3 +63,45 @@ quantities:
     lower: 0.0
     upper: 0.25
     source: "prior of the calibrated payload's centre-of-mass height (Table 3 does not identify it): between C and 0.25 m above; used only by the conditional refit"
+  # The controller's model error (control study only; antenna_drake.config.model_error): the ranges of the
+  # requirement runs' model-error set, both signs where a sign is unknown.
+  - parameter: model_error_payload_mass
+    distribution: uniform
+    lower: -0.2
+    upper: 0.2
+    source: "assumed: payload mass and inertia known to +-20 % (the requirement runs fly a model 20 % heavy)"
+  - parameter: model_error_leg_stiffness
+    distribution: uniform
+    lower: -0.1
+    upper: 0.1
+    source: "assumed: leg stiffness known to +-10 % (joints, bearings and structure in series with the screw)"
+  - parameter: model_error_joint_position_m
+    distribution: uniform
+    lower: 0.0
+    upper: 5.0e-5
+    source: "assumed: joint centres measured to 50 um (a survey of the assembled mount), directions of seed 0"
+  - parameter: model_error_reflected_mass
+    distribution: uniform
+    lower: -0.2
+    upper: 0.2
+    source: "assumed: rotor and screw inertia known to +-20 % (catalogue values)"
+  - parameter: model_error_friction
+    distribution: uniform
+    lower: -0.5
+    upper: 0.5
+    source: "assumed: drive friction known to +-50 % (it changes with temperature, load and wear)"
+  - parameter: model_error_encoder_scale
+    distribution: uniform
+    lower: -1.0e-4
+    upper: 1.0e-4
+    source: "assumed: screw lead error 1e-4 (ball screw accuracy class of about 10 um per 100 mm)"
+  - parameter: model_error_load_cell_scale
+    distribution: uniform
+    lower: -0.005
+    upper: 0.005
+    source: "assumed: load-cell calibration to +-0.5 %"
+  - parameter: model_error_leg_temperature_difference_k
+    distribution: uniform
+    lower: 0.0
+    upper: 5.0
+    source: "assumed: up to 5 K between sunlit and shaded legs (steel legs, 1.2e-5 1/K)"
