@@ -168,6 +168,17 @@ class ActuatorParams:
     speed_limit_m_s: float = 0.25
     # Time constant of the drive's force (current) loop, a first-order lag, s.
     drive_time_constant_s: float = 5.0e-4
+    # Force envelope of the drive (antenna_drake.drive_envelope): "force_limit" (+-legs.force_limit_n at any
+    # speed) or "torque_speed" (peak torque to the corner speed, then the bus-voltage line to zero at no-load).
+    drive_envelope: str = "force_limit"
+    # Peak motor torque, N m (0: legs.force_limit_n at the nut).
+    motor_peak_torque_n_m: float = 0.0
+    # Rated (continuous) motor torque, N m (0: the peak torque); a sizing figure, not a limit in the simulation.
+    motor_rated_torque_n_m: float = 0.0
+    # Motor speed up to which the peak torque is available (torque_speed), rpm.
+    motor_corner_speed_rpm: float = 750.0
+    # Motor speed at which the bus voltage leaves no torque, the end of the torque-speed line (torque_speed), rpm.
+    motor_no_load_speed_rpm: float = 1050.0
 
     @property
     def transmission_rad_per_m(self) -> float:

@@ -164,6 +164,15 @@ def _validate_actuator(a: ActuatorParams) -> None:
     v.nonnegative(a.coulomb_friction_n, f"{p}.coulomb_friction_n", "N", hi=MAX_FORCE_N, error=E)
     v.in_range(a.coulomb_smoothing_speed_m_s, f"{p}.coulomb_smoothing_speed_m_s", 1e-7, 1.0, "m/s", error=E)
     v.in_range(a.speed_limit_m_s, f"{p}.speed_limit_m_s", 1e-4, 100.0, "m/s", error=E)
+    v.choice(a.drive_envelope, f"{p}.drive_envelope", ("force_limit", "torque_speed"), error=E)
+    v.in_range(a.motor_peak_torque_n_m, f"{p}.motor_peak_torque_n_m", 0.0, 1e6, "N m", error=E)
+    v.in_range(a.motor_rated_torque_n_m, f"{p}.motor_rated_torque_n_m", 0.0, 1e6, "N m", error=E)
+    v.in_range(a.motor_corner_speed_rpm, f"{p}.motor_corner_speed_rpm", 1.0, 1e6, "rpm", error=E)
+    v.in_range(a.motor_no_load_speed_rpm, f"{p}.motor_no_load_speed_rpm", 1.0, 1e6, "rpm", error=E)
+    if a.drive_envelope == "torque_speed" and not a.motor_no_load_speed_rpm > a.motor_corner_speed_rpm:
+        raise E(f"{p}.motor_no_load_speed_rpm = {a.motor_no_load_speed_rpm:g} must be above "
+                f"{p}.motor_corner_speed_rpm = {a.motor_corner_speed_rpm:g} (the torque-speed line falls from the "
+                f"corner to zero at no-load)")
     v.in_range(a.drive_time_constant_s, f"{p}.drive_time_constant_s", 1e-6, 1.0, "s", error=E)
     m = a.reflected_mass_kg
     if not (math.isfinite(m) and 1e-6 <= m <= 1e9):

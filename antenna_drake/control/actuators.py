@@ -3,8 +3,16 @@
 Per leg (all C++ Drake primitives, so nothing of Python runs inside the
 plant's derivative evaluations and the whole chain can be linearized)::
 
-    actuator_force_command --Saturation(+-force_limit)--> FirstOrderLowPassFilter(drive_time_constant_s)
-        --> (+ Coulomb friction -F_c sat(v_nut / v_s), MatrixGain + Saturation) --> plant actuation (actuator_i)
+    actuator_force_command --Saturation(+-force_limit)--> [torque-speed envelope] --> FirstOrderLowPassFilter(
+        drive_time_constant_s) --> (+ Coulomb friction -F_c sat(v_nut / v_s), MatrixGain + Saturation)
+        --> plant actuation (actuator_i)
+
+The torque-speed envelope (``actuator.drive_envelope: torque_speed``, see
+:mod:`antenna_drake.drive_envelope`) clips the command to ``[F_min(v), F_max(v)]``
+at the nut speed v, from C++ primitives: an AffineSystem gives the two line
+values from the plant state, a Saturation clips them to ``[0, F_pk]``, and
+``u - relu(u - F_max) + relu(F_min - u)`` (relu a Saturation to ``[0, inf)``)
+is the clipped command.
 
 The motor and ball screw themselves are in the MultibodyPlant (SDFormat):
 the rotor inertia reflected to the nut (``drake:rotor_inertia`` x
@@ -24,9 +32,10 @@ import dataclasses
 from typing import Any
 
 import numpy as np
-from pydrake.systems.primitives import Adder, FirstOrderLowPassFilter, MatrixGain, Saturation
+from pydrake.systems.primitives import Adder, AffineSystem, FirstOrderLowPassFilter, MatrixGain, Multiplexer, Saturation
 
 from antenna_drake import kinematics as kin
+from antenna_drake.drive_envelope import affine_line, drive_envelope  # noqa: F401 (drive_envelope: re-exported)
 
 
 @dataclasses.dataclass
@@ -45,6 +54,43 @@ def selection_matrix(rows, n: int) -> np.ndarray:
     S = np.zeros((rows.size, n))
     S[np.arange(rows.size), rows] = 1.0
     return S
+
+
+def _add_torque_speed_envelope(builder, ap, command, systems: dict):
+    """The command clipped to the drive's torque-speed envelope at the nut speeds (module docstring)."""
+    a, n = ap.scenario.actuator, kin.NUM_LEGS
+    nq, nv = ap.plant.num_positions(), ap.plant.num_velocities()
+    F_pk, slope, icpt = affine_line(a, float(ap.scenario.legs.force_limit_n))
+    S_v = selection_matrix(nq + ap.actuator_v_index, nq + nv)
+    # [F_max line; -F_min line] = [icpt - slope v; icpt + slope v], clipped to [0, F_pk]
+    line = builder.AddSystem(AffineSystem(np.zeros((0, 0)), np.zeros((0, nq + nv)), np.zeros(0),
+                                          np.zeros((2 * n, 0)), np.vstack([-slope * S_v, slope * S_v]),
+                                          np.full(2 * n, icpt)))
+    line.set_name("drive_torque_speed_line")
+    clip = builder.AddSystem(Saturation(np.zeros(2 * n), np.full(2 * n, F_pk)))
+    clip.set_name("drive_envelope_limits")
+    mux = builder.AddSystem(Multiplexer([n, 2 * n]))
+    mux.set_name("drive_envelope_inputs")
+    eye, z = np.eye(n), np.zeros((n, n))
+    excess = builder.AddSystem(MatrixGain(np.block([[eye, -eye, z], [-eye, z, -eye]])))  # [u - F_max; F_min - u]
+    excess.set_name("drive_envelope_excess")
+    relu = builder.AddSystem(Saturation(np.zeros(2 * n), np.full(2 * n, np.inf)))
+    relu.set_name("drive_envelope_relu")
+    mux2 = builder.AddSystem(Multiplexer([n, 2 * n]))
+    mux2.set_name("drive_envelope_terms")
+    out = builder.AddSystem(MatrixGain(np.hstack([eye, -eye, eye])))  # u - relu(u - F_max) + relu(F_min - u)
+    out.set_name("drive_envelope")
+    builder.Connect(ap.plant.get_state_output_port(), line.get_input_port())
+    builder.Connect(line.get_output_port(), clip.get_input_port())
+    builder.Connect(command, mux.get_input_port(0))
+    builder.Connect(clip.get_output_port(), mux.get_input_port(1))
+    builder.Connect(mux.get_output_port(), excess.get_input_port())
+    builder.Connect(excess.get_output_port(), relu.get_input_port())
+    builder.Connect(command, mux2.get_input_port(0))
+    builder.Connect(relu.get_output_port(), mux2.get_input_port(1))
+    builder.Connect(mux2.get_output_port(), out.get_input_port())
+    systems.update(envelope_line=line, envelope_limits=clip, envelope=out)
+    return out.get_output_port()
 
 
 def add_actuator_drive(builder, ap, *, coulomb: bool = True) -> DriveHandles:
@@ -66,10 +112,13 @@ def add_actuator_drive(builder, ap, *, coulomb: bool = True) -> DriveHandles:
     lag.set_name("drive_force_loop")
     to_n = builder.AddSystem(MatrixGain(1e3 * np.eye(n)))
     to_n.set_name("drive_to_N")
-    builder.Connect(sat.get_output_port(), to_kn.get_input_port())
+    systems = {"saturation": sat, "force_loop": lag, "to_kn": to_kn, "to_n": to_n}
+    limited = sat.get_output_port()
+    if a.drive_envelope == "torque_speed":
+        limited = _add_torque_speed_envelope(builder, ap, limited, systems)
+    builder.Connect(limited, to_kn.get_input_port())
     builder.Connect(to_kn.get_output_port(), lag.get_input_port())
     builder.Connect(lag.get_output_port(), to_n.get_input_port())
-    systems = {"saturation": sat, "force_loop": lag, "to_kn": to_kn, "to_n": to_n}
     applied = to_n.get_output_port()
     if coulomb and a.coulomb_friction_n > 0:
         nq, nv = ap.plant.num_positions(), ap.plant.num_velocities()

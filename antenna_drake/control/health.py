@@ -23,7 +23,8 @@ name:
     the drive can hold).
 ``actuator_speed``
     (series-elastic legs) a nut moves faster than ``max_actuator_speed_factor``
-    times ``actuator.speed_limit_m_s``.
+    times ``actuator.speed_limit_m_s`` (with the ``torque_speed`` drive envelope: times
+    the no-load speed, beyond which the drive gives no force, i.e. a runaway).
 ``forward_kinematics``
     Newton forward kinematics from the simulated leg lengths (warm-started at
     the previous solution, like an encoder-based pose estimator) does not
@@ -185,7 +186,13 @@ class HealthMonitor(LeafSystem):
         self.force_limit_n = float(s.legs.force_limit_n)
         self.max_bushing_deflection_m = limits.bushing_limit_m(self.force_limit_n, s.bushing.force_stiffness_n_per_m)
         self.max_spring_deflection_m = limits.spring_limit_m(self.force_limit_n, s.legs.stiffness_n_per_m)
-        self.max_actuator_speed_m_s = limits.max_actuator_speed_factor * s.actuator.speed_limit_m_s
+        # The torque-speed envelope limits the speed itself (no force beyond no-load): a nut faster than that
+        # is a runaway, the only case this check is for there.
+        from antenna_drake.drive_envelope import corner_and_no_load_speed_m_s
+
+        v_0 = corner_and_no_load_speed_m_s(s.actuator)[1]
+        base = v_0 if s.actuator.drive_envelope == "torque_speed" else s.actuator.speed_limit_m_s
+        self.max_actuator_speed_m_s = limits.max_actuator_speed_factor * base
         self._R_WF = kin.universal_joint_frames(ap.geometry)
         self._iu0, self._iu1 = ap.universal_q_index[:, 0].copy(), ap.universal_q_index[:, 1].copy()
         self._p_PB_T = np.ascontiguousarray(ap.geometry.p_PB.T)

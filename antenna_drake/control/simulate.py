@@ -265,8 +265,16 @@ def _collect_logs(cl, ctx) -> dict[str, Any]:
     logs = derive_signals(cl.plant, t, raw["plant_state"].data().T, raw["desired_pose"].data().T)
     logs["actuator_forces_n"] = raw["applied_actuator_force"].data().T
     logs["commanded_forces_n"] = raw["actuator_force_command"].data().T
-    limit = cl.plant.scenario.legs.force_limit_n
-    logs["saturated"] = np.any(np.abs(logs["commanded_forces_n"]) > limit, axis=1).astype(float)
+    sc = cl.plant.scenario
+    if cl.plant.series_elastic and sc.actuator.drive_envelope == "torque_speed":
+        from antenna_drake.drive_envelope import drive_envelope
+
+        lo, hi = drive_envelope(sc.actuator, sc.legs.force_limit_n, logs["actuator_speed_m_s"])
+        cmd = logs["commanded_forces_n"]
+        logs["saturated"] = np.any((cmd > hi) | (cmd < lo), axis=1).astype(float)
+    else:
+        limit = sc.legs.force_limit_n
+        logs["saturated"] = np.any(np.abs(logs["commanded_forces_n"]) > limit, axis=1).astype(float)
     for key, name in (("encoder_leg_lengths", "encoder_leg_lengths_m"), ("load_cell_forces", "load_cell_forces_n"),
                       ("imu_attitude", "imu_attitude_rad"), ("imu_angular_velocity", "imu_angular_velocity_rad_s"),
                       ("estimated_pose", "estimated_pose"), ("wind_wrench", "wind_wrench")):
