@@ -279,7 +279,7 @@ def test_cli_json_prints_one_object_and_errors_exit_2(tmp_path, capsys):
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     assert d["num_samples"] == 81 and d["output_path"] == str(out) and d["wall_time_s"] > 0
-    assert "sweep [" in cap.err
+    assert cap.err == ""  # --json: one object on stdout and no progress on stderr (tests/test_progress.py)
     rows = out.read_text().splitlines()
     assert len(rows) == 82 and rows[0].startswith("sample_index,roll_deg,pitch_deg,status,reason")
 

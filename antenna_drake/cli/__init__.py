@@ -10,6 +10,9 @@ Conventions shared by all commands:
 * Usage errors (bad arguments, bad scenario, infeasible pose, refused output
   folder) print one line ``antenna-drake <command>: error: ...`` on stderr
   and exit with status 2, without a traceback.
+* ``--progress`` / ``--no-progress``: progress on stderr (counts, rate, time left) is shown on a terminal
+  unless ``--json``; ``--progress`` shows it on a file or pipe too, ``--no-progress`` never
+  (:mod:`antenna_drake.progress`).
 * ``--debug`` (before or after the command): print the traceback of an
   unexpected internal error (exit status 1), which otherwise is one line.
 * SIGINT and SIGTERM at any moment, start-up included, exit with status 130 /
@@ -56,6 +59,7 @@ _DEBUG_HELP = "print the traceback of an unexpected internal error (normally one
 
 def make_parser() -> argparse.ArgumentParser:
     from antenna_drake import __version__
+    from antenna_drake.progress import add_progress_arguments
 
     parser = _Parser(
         prog="antenna-drake",
@@ -68,6 +72,8 @@ def make_parser() -> argparse.ArgumentParser:
     for mod in _load_commands():
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
+        if "--no-progress" not in p._option_string_actions:  # every command takes --progress/--no-progress
+            add_progress_arguments(p)
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=_DEBUG_HELP)
         p.set_defaults(_module=mod, _parser=p)
     return parser

@@ -47,6 +47,7 @@ def run(args) -> CommandResult:
     from antenna_drake.cli.common import controller_config_for, load_scenario_arg
     from antenna_drake.config.controllers import controller_name_of
     from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
+    from antenna_drake.progress import progress_enabled, stages
 
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
@@ -54,10 +55,14 @@ def run(args) -> CommandResult:
     cfg = controller_config_for(args.controller, scenario)
     args.controller = controller_name_of(cfg)
     try:
-        cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
-        T = float(cl.controller.period_s)
-        f = np.geomspace(0.01, 0.49 / T, args.num_frequencies)
-        r = analyse(cl, ctx, direction_deg=args.wind_direction_deg, f_hz=f)
+        # weights: the analysis (margins of six legs, poles, disturbance response) takes most of the time
+        with stages(["model", "analysis"], "loop", progress_enabled(args), weights=(1, 20)) as bar:
+            with bar.stage("model"):
+                cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
+            T = float(cl.controller.period_s)
+            f = np.geomspace(0.01, 0.49 / T, args.num_frequencies)
+            with bar.stage("analysis"):
+                r = analyse(cl, ctx, direction_deg=args.wind_direction_deg, f_hz=f)
     except ValueError as e:
         raise UsageError(str(e)) from None
     data = {"scenario": scenario.name, "controller": args.controller, **setup,

@@ -79,6 +79,7 @@ def _fmt(x) -> str:
 
 def run(args) -> CommandResult:
     from antenna_drake.paper.predictions import predict
+    from antenna_drake.progress import progress_enabled
 
     if args.scheduler is not None and not args.scheduler.strip():
         raise UsageError("--scheduler: give a scheduler address such as tcp://HOST:8786")
@@ -91,7 +92,7 @@ def run(args) -> CommandResult:
     p = predict(args.study, args.scenario, overrides=args.overrides, uncertainty=args.uncertainty,
                 covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,
                 refit=False if args.no_refit else None, method=args.method, samples=args.samples, seed=args.seed,
-                workers=args.workers, scheduler=args.scheduler)
+                workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args))
     d = p.to_dict()
     d["scenario"] = args.scenario
     lines = [f"{d['title']} - scenario {args.scenario}, method {d['method']}, {d['samples']} draws (seed "

@@ -24,6 +24,7 @@ def add_arguments(parser):
 
 def run(args) -> CommandResult:
     from antenna_drake.paper import reproduce
+    from antenna_drake.progress import progress_enabled
 
     every = [*reproduce.STUDIES, *reproduce.OPTIONAL_STUDIES]
     unknown = [n for n in args.only if n not in every]
@@ -32,7 +33,7 @@ def run(args) -> CommandResult:
     if not 1 <= args.workers <= 64:
         raise UsageError(f"--workers = {args.workers} is outside the allowed range [1, 64]")
     opt = reproduce.ReproduceOptions(out=Path(args.out), force=args.force, short=args.short, only=tuple(dict.fromkeys(args.only)),
-                                     workers=args.workers)
+                                     workers=args.workers, progress=progress_enabled(args))
     summary = reproduce.run(opt)
     text = "\n".join([f"wrote {len(summary['files'])} files to {summary['output_dir']} "
                       f"in {summary['wall_time_s']:.1f} s", f"report: {Path(summary['output_dir']) / 'report.md'}"])

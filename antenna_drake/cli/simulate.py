@@ -45,6 +45,7 @@ from antenna_drake.cli.common import (
     check_scenario_overrides,
     finite_float,
 )
+from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
 EXIT_HEALTH_FAILURE = 3
@@ -164,8 +165,10 @@ def add_arguments(parser):
                         help="also write the PNG plots tracking_error.png, actuator_forces.png (about 1 s more; "
                              "default: no, or the run file's 'plots')")
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="no PNG plots (the default)")
-    parser.add_argument("--progress", action="store_true",
-                        help="print the simulated time on stderr every 0.1 s of simulated time")
+    add_progress_arguments(parser, progress_help="show the simulated time, the speed against real time and the "
+                                                  "time left on stderr even when it is not a terminal (a line every "
+                                                  "0.1 s of simulated time; default: a bar on a terminal, unless "
+                                                  "--json)")
     parser.add_argument("--meshcat", action="store_true",
                         help="add a Meshcat visualizer and write animation.html to --out (off by default)")
     add_json_argument(parser)
@@ -306,10 +309,8 @@ def run(args) -> CommandResult:
     check_run(cfg, maneuver.move_duration_s)
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
     options = {k: v for k, v in vars(args).items() if not k.startswith("_")}
-    progress = None
-    if args.progress:
-        def progress(t_s, duration_s):
-            print(f"simulate: t = {t_s:.3f} s of {duration_s:.3f} s", file=sys.stderr, flush=True)
+    bar = SimulatedTimeProgress(None, enabled=progress_enabled(args))
+    progress = bar.update_time if bar.enabled else None
 
     failure = None
     stop = StopRequest()
@@ -325,8 +326,11 @@ def run(args) -> CommandResult:
                 meshcat = StartMeshcat()
             try:
                 result = simulate_run(cfg, scenario, maneuver, meshcat=meshcat, stop=stop, progress=progress)
+                bar.update_time(float(result.summary.get("simulated_time_s", bar.done)))
             except (SimulationHealthError, SimulationInterrupted) as e:
                 result, failure = e.result, e.failure
+            finally:
+                bar.close()
             if failure is not None and had_content:
                 stage.target = free_sibling(out, ".incomplete")  # never replace results by an incomplete run
             names = write_results(result, stage.path, scenario, plots=cfg.plots, run_yaml=run_to_yaml(cfg),

@@ -14,6 +14,7 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.progress import add_progress_arguments, progress_enabled
 
 NAME = "sweep"
 HELP = ("sweep pose / stiffness / payload / geometry parameters (grid or seeded random) and write "
@@ -132,7 +133,7 @@ def add_arguments(parser):
     parser.add_argument("--force", action="store_true",
                         help="replace an existing --out that antenna-drake sweep wrote, and discard a parts folder "
                              "that cannot be resumed (other files are never replaced)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_progress_arguments(parser)
     add_scenario_argument(parser)
     add_json_argument(parser)
 
@@ -225,7 +226,7 @@ def _run(args) -> CommandResult:
         with quiet_distributed(restore=False) if args.scheduler is not None else contextlib.nullcontext():
             res = sw.run_sweep(spec, scenario, args.out, metrics=metrics, workers=args.workers,
                                scheduler=args.scheduler, chunk_size=args.chunk_size,
-                               progress=not args.no_progress, force=args.force, timeout_s=args.timeout_s,
+                               progress=progress_enabled(args), force=args.force, timeout_s=args.timeout_s,
                                security=args.security)
     except (sw.SweepSpecError, sw.SweepOutputError) as e:
         raise UsageError(e.message_for(FLAGS)) from None

@@ -204,13 +204,13 @@ def config_for_study(config, study_parameters):
 def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calibrated", *, overrides=(),
             uncertainty=None, covariance: str | None = None, frequency_uncertainty_rel: float | None = None,
             refit: bool | None = None, method: str = "both", samples: int = 64, seed: int = 0, workers: int = 1,
-            scheduler=None):
+            scheduler=None, progress: bool | None = False):
     """Propagate the paper uncertainty to ``study`` for a scenario (see the module docstring).
 
     ``uncertainty`` an UncertaintyConfig or a path (default the shipped file);
     ``covariance`` a path or "none" (default: as the uncertainty file says,
     normally the scenario's own); ``frequency_uncertainty_rel`` and ``refit``
-    override the file. Returns a :class:`~antenna_drake.uncertainty.propagation.Prediction`.
+    override the file; ``progress`` as :func:`~antenna_drake.uncertainty.propagation.propagate`. Returns a :class:`~antenna_drake.uncertainty.propagation.Prediction`.
     """
     import dataclasses
 
@@ -239,7 +239,7 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
     cov, source = scenario_covariance(scenario_name_or_path, cfg) if st.uses_calibration else (None, "not used")
     inputs = build_input_model(scenario, cfg, st.parameters, cov, source)
     return propagate(scenario, st, inputs, method=method, samples=samples, seed=seed, workers=workers,
-                     scheduler=scheduler)
+                     scheduler=scheduler, progress=progress)
 
 
 #: Parameters of every study here (an uncertainty file may list them all; each study takes its own).

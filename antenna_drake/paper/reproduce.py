@@ -1,7 +1,7 @@
 """``antenna-drake reproduce``: every study of the paper, end to end, into one folder.
 
 Each study (:mod:`antenna_drake.paper.studies`) is a function ``study_*(options) -> report.Section``; :func:`run`
-calls them in order with a progress display on stderr, writes their tables
+calls them in order with a progress display on stderr (:mod:`antenna_drake.progress`), writes their tables
 (CSV + Markdown) and figures (PNG) into a fresh temporary folder beside the
 output folder, writes ``report.md`` and ``summary.json``, and only then puts
 the folder in place. A failed or interrupted run therefore leaves an existing
@@ -10,7 +10,6 @@ output folder untouched, and a non-empty folder is refused without ``force``.
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ from antenna_drake.paper.studies import (
     study_kinematics,
     study_modal,
 )
+from antenna_drake.progress import stages
 
 # Name -> study, in report order.
 STUDIES = {
@@ -56,8 +56,16 @@ reports a value). Paper values are printed beside ours; nothing is tuned to them
 """
 
 
-def _progress(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+def _previous_times(out: Path, names: list[str]) -> list[float] | None:
+    """Each study's wall time in the previous run's summary.json in ``out`` (the progress bar's weights)."""
+    import json
+
+    try:
+        studies = json.loads((out / "summary.json").read_text(encoding="utf-8"))["studies"]
+        times = [float(studies[n]["wall_time_s"]) for n in names]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return times if all(t >= 0 for t in times) and sum(times) > 0 else None
 
 
 def run(opt: ReproduceOptions) -> dict:
@@ -78,16 +86,17 @@ def run(opt: ReproduceOptions) -> dict:
     with staged_output_dir(out, opt.force, command="reproduce") as stage:
         tmp = stage.path
         sections = []
-        for k, name in enumerate(names):
-            t0 = time.perf_counter()
-            _progress(f"[{k + 1}/{len(names)}] {name} ...")
-            section = every[name](opt)
-            paths = section.write(tmp)
-            sections.append(section)
-            dt = time.perf_counter() - t0
-            summary["studies"][name] = {**section.summary, "wall_time_s": dt}
-            summary["files"] += [p.name for p in paths]
-            _progress(f"[{k + 1}/{len(names)}] {name} done in {dt:.1f} s ({len(paths)} files)")
+        # the bar's stages weighted by the previous run's times when there is one (a better time left)
+        with stages(names, "reproduce", opt.progress, weights=_previous_times(out, names)) as bar:
+            for name in names:
+                t0 = time.perf_counter()
+                with bar.stage(name):
+                    section = every[name](opt)
+                    paths = section.write(tmp)
+                sections.append(section)
+                dt = time.perf_counter() - t0
+                summary["studies"][name] = {**section.summary, "wall_time_s": dt}
+                summary["files"] += [p.name for p in paths]
         report = REPORT_HEADER + "\n" + "\n".join(s.to_markdown() for s in sections)
         atomic_write_text(tmp / "report.md", report)
         summary["files"].append("report.md")

@@ -29,6 +29,8 @@ class ReproduceOptions:
     only: tuple = ()
     # Local worker processes of the uncertainty studies (sweep engine).
     workers: int = 2
+    # Progress of the studies on stderr: None on a terminal only, True also on a file or pipe, False never.
+    progress: bool | None = None
     # The calibration of this run, shared by the modal and harmonic studies (set by study_calibration).
     _calibration: Any = None
     # The hypotheses about Table 2 (antenna_drake.paper.hypotheses), computed once per run.

@@ -1,56 +1,44 @@
-"""A text progress bar for sweeps (stderr; never stdout)."""
+"""The sweep's progress display: :class:`antenna_drake.progress.Progress` counting samples and chunks."""
 
 from __future__ import annotations
 
-import sys
-import time
+from antenna_drake.progress import Progress as _Bar
 
 
 class Progress:
-    """A text progress bar on a stream (stderr by default; never stdout)."""
+    """Samples and chunks of a sweep on stderr (never stdout), with rate and time left.
 
-    def __init__(self, total_chunks: int, total_samples: int, enabled: bool = True, stream=None):
+    ``enabled``: None shows the bar on a terminal only, True also as lines on a file or pipe, False never.
+    Notes (:meth:`note`: a resumed run, a damaged chunk, a lost worker) are always shown.
+    """
+
+    def __init__(self, total_chunks: int, total_samples: int, enabled: bool | None = True, stream=None):
         self.total_chunks, self.total_samples = total_chunks, total_samples
-        self.enabled = enabled
-        self.stream = sys.stderr if stream is None else stream
-        self.tty = getattr(self.stream, "isatty", lambda: False)()
-        self.t0 = time.perf_counter()
+        self.bar = _Bar(total_samples, "sweep", enabled=enabled, stream=stream, unit="samples")
+        self.enabled, self.stream, self.tty = self.bar.enabled, self.bar.stream, self.bar.tty
         self.chunks = self.samples = self.reused = 0
-        self._last = 0.0
-        self._reused_samples = 0
+
+    def _detail(self) -> str:
+        return f"{self.chunks}/{self.total_chunks} chunks, {self.reused} resumed"
 
     def update(self, samples: int, reused: bool = False, force: bool = False) -> None:
         self.chunks += 1
         self.samples += samples
         self.reused += int(reused)
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        done = self.chunks >= self.total_chunks
-        if not (force or done or now - self._last > (0.2 if self.tty else 5.0)):
-            return
-        self._last = now
-        frac = self.samples / max(self.total_samples, 1)
-        width = 30
-        bar = "#" * int(round(width * frac)) + "-" * (width - int(round(width * frac)))
-        el = now - self.t0
-        rate = (self.samples - self._reused_samples) / max(el, 1e-9)
-        eta = f" ETA {(self.total_samples - self.samples) / rate:.0f} s" if rate > 0 and not done else ""
-        line = (f"sweep [{bar}] {self.samples}/{self.total_samples} samples, "
-                f"{self.chunks}/{self.total_chunks} chunks ({self.reused} resumed) {el:.1f} s{eta}")
-        self.stream.write(("\r" + line + ("\n" if done else "")) if self.tty else line + "\n")
-        self.stream.flush()
+        self.bar.set(self.samples, detail=self._detail(), force=force)
+        if self.chunks >= self.total_chunks:
+            self.bar.close()
 
     def start(self, reused_chunks: int, reused_samples: int) -> None:
-        self._reused_samples = reused_samples
         self.chunks, self.samples, self.reused = reused_chunks, reused_samples, reused_chunks
-        if self.enabled and reused_chunks:
-            self.stream.write(f"sweep: resuming, {reused_chunks} of {self.total_chunks} chunks already done\n")
-            self.stream.flush()
+        self.bar.skip(reused_samples)
+        self.bar.detail = self._detail()
+        if reused_chunks:
+            self.note(f"resuming, {reused_chunks} of {self.total_chunks} chunks already done")
 
     def note(self, message: str) -> None:
         """One line about the run (a damaged chunk, a lost worker ...), shown even without the bar."""
-        if self.tty and self.enabled:
-            self.stream.write("\n")
-        self.stream.write(f"sweep: {message}\n")
-        self.stream.flush()
+        self.bar.note(f"sweep: {message}")
+
+    def close(self) -> None:
+        self.bar.close()

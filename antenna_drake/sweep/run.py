@@ -108,7 +108,7 @@ def run_sweep(
     workers: int = 1,
     scheduler=None,
     chunk_size: int = 32,
-    progress: bool = True,
+    progress: bool | None = True,
     force: bool = False,
     keep_parts: bool = False,
     on_chunk_done: Callable[[ChunkResult], None] | None = None,
@@ -130,7 +130,8 @@ def run_sweep(
         (``"tcp://host:port"``, ``"tls://host:port"``) or a ``distributed.Client``;
         the chunks then run on that cluster (``workers`` is ignored).
     chunk_size : samples per chunk (fixes the chunk ids: resume with the same value).
-    progress : show a progress bar on stderr.
+    progress : a progress bar on stderr: True (also as lines on a file or pipe), None (on a terminal only),
+        False (none); notes about the run (resumed, damaged chunks, lost workers) are shown in any case.
     force : replace an existing ``out`` that antenna-drake wrote, and discard a
         parts folder that cannot be resumed; other files are never replaced.
     keep_parts : keep ``<out>.parts/`` after the merge.
@@ -213,6 +214,7 @@ def run_sweep(
         if not keep_parts:
             parts.remove()
     finally:
+        bar.close()
         if parts is not None:
             parts.close()
         if dask is not None:
@@ -246,6 +248,7 @@ def evaluate_samples(
     workers: int = 1,
     scheduler=None,
     chunk_size: int = 32,
+    on_rows_done: Callable[[int], None] | None = None,
 ) -> dict:
     """Evaluate an explicit sample table in memory on the sweep engine (local processes or Dask).
 
@@ -255,6 +258,7 @@ def evaluate_samples(
     names : parameter names (registry) of the columns of ``rows``.
     rows : (n, len(names)) parameter values, e.g. Monte Carlo draws.
     metrics, workers, scheduler, chunk_size : as :func:`run_sweep`.
+    on_rows_done : called in this process with the number of rows of each finished chunk (a progress display).
 
     Returns
     -------
@@ -274,7 +278,11 @@ def evaluate_samples(
             results = dask.connect().results(tasks)
         else:
             results = executors.LocalProcesses(workers).results(tasks)
-        parts = {r.index: r.csv_rows for r in results}
+        parts = {}
+        for r in results:
+            parts[r.index] = r.csv_rows
+            if on_rows_done is not None:
+                on_rows_done(len(tasks[r.index].rows))
     finally:
         if dask is not None:
             dask.close()

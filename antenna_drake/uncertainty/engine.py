@@ -48,13 +48,15 @@ def _round_trip_names(scenario, names) -> list[str]:
     return out
 
 
-def _in_process(scenario, metric: StudyMetric, reg, rows_reg, study_rows) -> RowResults:
+def _in_process(scenario, metric: StudyMetric, reg, rows_reg, study_rows, on_rows_done=None) -> RowResults:
     n = rows_reg.shape[0]
     values = {c: np.full(n, np.nan) for c in metric.columns}
     status = np.array(["ok"] * n, dtype=object)
     reason = np.array([""] * n, dtype=object)
     study_names = list(metric.study_parameters)
     for i in range(n):
+        if on_rows_done is not None and i > 0:
+            on_rows_done(1)
         try:
             sc = apply_parameters(scenario, dict(zip(reg, rows_reg[i])))
             vals = dict(metric.study_parameters)
@@ -65,12 +67,16 @@ def _in_process(scenario, metric: StudyMetric, reg, rows_reg, study_rows) -> Row
             continue
         for c in metric.columns:
             values[c][i] = float(out.get(c, np.nan))
+    if on_rows_done is not None and n > 0:
+        on_rows_done(1)
     return RowResults(values, status.astype(str), reason.astype(str), "in-process")
 
 
 def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int = 1, scheduler=None,
-                  chunk_size: int = 4) -> RowResults:
+                  chunk_size: int = 4, on_rows_done=None) -> RowResults:
     """``metric`` for every row of ``rows`` (n, len(columns)); see the module docstring.
+
+    ``on_rows_done(n)`` (optional) is called in this process as rows are finished (a progress display).
 
     ``columns`` are registry parameter names and names of ``metric.study_parameters``.
     """
@@ -107,10 +113,11 @@ def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int 
     parts = []
     if not local.all():
         cols = evaluate_samples(scenario, reg, rows_reg[~local], metrics=[m], workers=workers, scheduler=scheduler,
-                                chunk_size=chunk_size)
+                                chunk_size=chunk_size, on_rows_done=on_rows_done)
         parts.append((~local, RowResults({c: cols[c] for c in metric.columns}, cols["status"], cols["reason"], "")))
     if local.any():
-        parts.append((local, _in_process(scenario, metric, reg, rows_reg[local], study_rows[local])))
+        parts.append((local, _in_process(scenario, metric, reg, rows_reg[local], study_rows[local],
+                                             on_rows_done)))
     for mask, r in parts:
         for c in metric.columns:
             out.values[c][mask] = r.values[c]

@@ -281,7 +281,7 @@ def _mc_band(v: np.ndarray) -> Band | None:
                 float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5)))
 
 
-def _corrected_refit(scenario, inputs: InputModel, dev, cal, workers, scheduler) -> np.ndarray:
+def _corrected_refit(scenario, inputs: InputModel, dev, cal, workers, scheduler, on_rows_done=None) -> np.ndarray:
     """Monte Carlo rows whose calibrated parameters take one Gauss-Newton step from the linear refit.
 
     The linear refit keeps the calibration's frequencies to first order only; the
@@ -299,7 +299,7 @@ def _corrected_refit(scenario, inputs: InputModel, dev, cal, workers, scheduler)
     centre = inputs.rows_from(dev, np.zeros_like(cal))
     reg = [j for j, n in enumerate(inputs.columns) if n in PARAMETERS]  # the study's own parameters do not enter
     res = evaluate_rows(scenario, metric, [inputs.columns[j] for j in reg], centre[:, reg], workers=workers,
-                        scheduler=scheduler)
+                        scheduler=scheduler, on_rows_done=on_rows_done)
     f = np.column_stack([res.values[f"c0_f{i + 1}_hz"] for i in idx])
     kc = inputs.calibration_columns()
     log_p = np.log(centre[:, kc])
@@ -309,9 +309,14 @@ def _corrected_refit(scenario, inputs: InputModel, dev, cal, workers, scheduler)
 
 
 def propagate(scenario, study: Study, inputs: InputModel, *, method: str = "both", samples: int = 64, seed: int = 0,
-              workers: int = 1, scheduler=None) -> Prediction:
-    """The entries of ``study`` with their uncertainty (module docstring). Seeded: the same call gives the same numbers."""
+              workers: int = 1, scheduler=None, progress: bool | None = False) -> Prediction:
+    """The entries of ``study`` with their uncertainty (module docstring). Seeded: the same call gives the same numbers.
+
+    ``progress``: a bar of the evaluations on stderr (None: on a terminal only; see :mod:`antenna_drake.progress`).
+    """
     import time
+
+    from antenna_drake.progress import Progress
 
     if method not in METHODS:
         raise ValueError(f"method = {method!r}: allowed values are {', '.join(METHODS)}")
@@ -322,13 +327,17 @@ def propagate(scenario, study: Study, inputs: InputModel, *, method: str = "both
     if not use_lin:
         fd = fd[:1]
     mc = np.zeros((0, fd.shape[1]))
-    if use_mc:
-        dev, cal = inputs.draw_deviations(int(samples), int(seed))
-        mc = inputs.rows_from(dev, cal)
-        if inputs.calibration is not None and inputs.calibration.refitting:
-            mc = _corrected_refit(scenario, inputs, dev, cal, workers, scheduler)
-    rows = np.vstack([fd, mc])
-    res = evaluate_rows(scenario, study.metric, inputs.columns, rows, workers=workers, scheduler=scheduler)
+    refit = use_mc and inputs.calibration is not None and inputs.calibration.refitting
+    n_eval = fd.shape[0] + (2 if refit else 1) * (int(samples) if use_mc else 0)
+    with Progress(n_eval, f"predict {study.name}", enabled=progress, unit="evaluations") as bar:
+        if use_mc:
+            dev, cal = inputs.draw_deviations(int(samples), int(seed))
+            mc = inputs.rows_from(dev, cal)
+            if refit:
+                mc = _corrected_refit(scenario, inputs, dev, cal, workers, scheduler, bar.update)
+        rows = np.vstack([fd, mc])
+        res = evaluate_rows(scenario, study.metric, inputs.columns, rows, workers=workers, scheduler=scheduler,
+                            on_rows_done=bar.update)
     n_fd = fd.shape[0]
     ok_mc = res.ok[n_fd:]
     failures: dict[str, int] = {}
