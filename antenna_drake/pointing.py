@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from antenna_drake.rotations import angular_velocity_matrix, rpy_to_rotation
+
 #: Speed of light (m/s).
 SPEED_OF_LIGHT_M_S = 299_792_458.0
 #: Beamwidth constant k of theta_3dB = k lambda / D (deg).
@@ -120,3 +122,39 @@ def boresight_summary(time_s: np.ndarray, R_WD: np.ndarray, R_WP: np.ndarray, ax
         "final_boresight_error_rms_deg": float(np.sqrt(np.mean(b[last] ** 2))),
         "final_window_s": float(final_window_s),
     }
+
+
+def pose_pointing_errors_rad(X_d: np.ndarray, X: np.ndarray, axis_P=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Boresight and polarization errors (rad) of commanded poses ``X_d`` against actual poses ``X``, (..., 6) each.
+
+    Poses ``[x, y, z, roll, pitch, yaw]`` (m, rad; ``R = Rz Ry Rx``); returns ``(boresight, polarization)``
+    shaped ``(...)`` as :func:`boresight_errors_rad`.
+    """
+    X_d, X = np.asarray(X_d, float), np.asarray(X, float)
+    return boresight_errors_rad(rpy_to_rotation(X_d[..., 3:]), rpy_to_rotation(X[..., 3:]), axis_P)
+
+
+def pose_boresight_summary(time_s: np.ndarray, X_d: np.ndarray, X: np.ndarray, axis_P=(0.0, 0.0, 1.0),
+                           final_window_s: float = 0.2) -> dict:
+    """:func:`boresight_summary` of commanded and actual poses (N, 6) at times ``time_s`` (N,)."""
+    X_d, X = np.asarray(X_d, float), np.asarray(X, float)
+    return boresight_summary(time_s, rpy_to_rotation(X_d[..., 3:]), rpy_to_rotation(X[..., 3:]), axis_P,
+                             final_window_s)
+
+
+def boresight_error_vectors(X_d: np.ndarray, rpy_error_rad: np.ndarray, axis_P=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Small-angle boresight error vectors (rad, world) from roll/pitch/yaw errors at the commanded poses, (N, 3).
+
+    With the rotation error ``e_R = E(rpy_d) e_rpy`` (world; ``e_rpy`` the project's roll/pitch/yaw error,
+    :func:`antenna_drake.rotations.rpy_equivalent_error`) and the commanded axis ``a_d = R_WD a_P``, the
+    vector ``e_R x a_d`` has the length of the boresight error to first order (its component along the axis,
+    the polarization, drops out). It is linear in ``e_rpy`` at a given commanded pose, so differences of runs
+    along the same commanded path add up (an error budget's lines) and a linear model's roll/pitch/yaw
+    response maps onto it.
+    """
+    X_d = np.asarray(X_d, float)
+    e = np.asarray(rpy_error_rad, float)
+    a_P = unit_axis(axis_P)
+    e_R = (angular_velocity_matrix(X_d[..., 3:]) @ e[..., :, None])[..., 0]
+    a_d = rpy_to_rotation(X_d[..., 3:]) @ a_P
+    return np.cross(e_R, a_d)

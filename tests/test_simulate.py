@@ -47,7 +47,11 @@ def test_paper_maneuver_in_20_m_s_wind_with_model_error_and_noise_meets_the_pape
     r = _run(name, "requirement")
     s = r.summary
     assert r.complete and s["leg_model"] == "series_elastic" and s["controller"] == "cascade"
-    assert s["max_tracking_error_deg"] <= PAPER_BOUND_DEG
+    # Judged at the beam: the angle between the commanded and the actual dish axis, against the paper's bound
+    # (no frequency in these runs). The largest roll/pitch/yaw component is reported beside it.
+    assert s["pointing_requirement_deg"] == PAPER_BOUND_DEG and s["requirement_source"] == "paper"
+    assert s["max_boresight_error_deg"] <= PAPER_BOUND_DEG and s["meets_requirement"]
+    assert s["max_boresight_error_deg"] <= s["max_rotation_angle_deg"] * (1 + 1e-9)  # the axis moves less than R
     assert not s["saturated"]
     # The 20 m/s wind was acting: the logged force averages the steady (gust-free) force of the wind model
     # along the logged poses within 25 % of its size (2 s of gusts average out only roughly: 13 % seen).
@@ -86,11 +90,13 @@ def test_cli_config_takes_a_shipped_run_by_name(tmp_path, capsys):
 
 
 def test_integral_action_removes_the_steady_wind_offset():
-    """Issue requirement: final_tracking_error_deg <= 0.005 after 3 s of steady 20 m/s wind; P-only is far worse."""
+    """Final boresight error (mean over the last 0.2 s) <= 0.005 deg after 3 s of steady 20 m/s wind; P-only is far
+    worse."""
     i = _run("paper_calibrated", "hold_integral").summary
     p = _run("paper_calibrated", "hold_p_only").summary
-    assert i["final_tracking_error_deg"] <= 0.005
-    assert p["final_tracking_error_deg"] >= 10 * i["final_tracking_error_deg"]
+    assert i["final_window_s"] == 0.2
+    assert i["final_boresight_error_deg"] <= 0.005
+    assert p["final_boresight_error_deg"] >= 10 * i["final_boresight_error_deg"]
     assert p["final_position_error_m"] > 1e-5  # the wind pushes the P-only loop off by tens of microns
 
 

@@ -45,6 +45,7 @@ from antenna_drake.cli.common import (
     check_scenario_overrides,
     finite_float,
 )
+from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
 EXIT_HEALTH_FAILURE = 3
@@ -83,6 +84,7 @@ _FLAG_FIELDS = {
     "no_fk_check": ("--no-fk-check", ("health.check_forward_kinematics",)),
     "fast": ("--fast", ("mode",)),
     "plots": ("--plots/--no-plots", ("plots",)),
+    "frequency_ghz": ("--frequency-ghz", ("antenna.frequency_ghz",)),
 }
 
 
@@ -164,6 +166,7 @@ def add_arguments(parser):
                         help="also write the PNG plots tracking_error.png, actuator_forces.png (about 1 s more; "
                              "default: no, or the run file's 'plots')")
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="no PNG plots (the default)")
+    add_frequency_argument(parser)
     parser.add_argument("--progress", action="store_true",
                         help="print the simulated time on stderr every 0.1 s of simulated time")
     parser.add_argument("--meshcat", action="store_true",
@@ -259,6 +262,8 @@ def resolve_run(args):
             run = apply_run_override(run, item)
         else:
             scenario_sets.append(item)
+    if args.frequency_ghz is not None:  # the antenna's frequency: a scenario field (antenna.frequency_ghz)
+        scenario_sets.append(f"antenna.frequency_ghz={args.frequency_ghz!r}")
     run.scenario_overrides = scenario_sets
     if args.seed is not None:  # also a wind section made by --set wind.KEY=...
         if run.wind is None:
@@ -362,7 +367,7 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
             "max_actuator_force_n", "max_commanded_force_n", "saturated", "wall_time_s", "real_time_factor",
             "max_tracking_error_rpy_deg", "final_tracking_error_rpy_deg", "simulated_time_s",
             "max_actuator_speed_m_s", "max_spring_deflection_m", "max_estimation_error_deg",
-            "bushing_stiffness_n_per_m")
+            "bushing_stiffness_n_per_m", *POINTING_KEYS)
     data = {k: s[k] for k in keys if k in s}
     wind = cfg.wind
     data.update({"scenario": scenario.name, "maneuver": maneuver.name, "leg_model": setup["leg_model"],
@@ -376,9 +381,10 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
         f"scenario {scenario.name}, maneuver {maneuver.name} ({maneuver.description}), controller "
         f"{setup['controller']}, legs {setup['leg_model']}"
         + ("" if wind is None else f", wind {wind.mean_speed_m_s:g} m/s"),
+        *pointing_lines(s),
         "max tracking error    roll/pitch/yaw " + " / ".join(f"{v:.3g}" for v in s["max_tracking_error_rpy_deg"])
-        + " deg",
-        f"final tracking error {s['final_tracking_error_deg']:.3g} deg",
+        + " deg (largest component " + f"{s['max_tracking_error_deg']:.3g} deg)",
+        f"final tracking error {s['final_tracking_error_deg']:.3g} deg (largest component, last sample)",
         f"max position error   {1e3 * s['max_position_error_m']:.4g} mm",
         f"max actuator force   {s['max_actuator_force_n']:.6g} N" + ("  (SATURATED)" if s["saturated"] else ""),
         f"wall time            {s['wall_time_s']:.3g} s for {s['simulated_time_s']:.3g} s simulated "

@@ -32,6 +32,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
+from antenna_drake.config.antenna import AntennaConfig
 from antenna_drake.config.controllers import ControllerConfigUnion
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
@@ -252,6 +253,8 @@ class Scenario:
     gravity_m_s2: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
     # A controller for this mechanism (optional; a run file or --controller takes precedence).
     controller: ControllerConfigUnion | None = None
+    # The reflector: dish diameter, frequency, boresight axis, and the pointing requirement they give.
+    antenna: AntennaConfig = field(default_factory=AntennaConfig)
 
     # ------------------------------------------------------------------
     def geometry(self) -> kin.Geometry:
@@ -424,7 +427,7 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     return yaml_dump_typed(scenario)
 
 
-__all__ = ["ActuatorParams", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
+__all__ = ["ActuatorParams", "AntennaConfig", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
            "LEG_MODELS", "LegParams", "LinkParams", "ModelConfig", "PayloadParams", "Scenario", "ScenarioError",
            "apply_overrides", "inertia_matrix", "layout_joint_positions", "load_scenario", "resolve_scenario_path",
            "scenario_dir", "scenario_from_yaml_string", "scenario_to_yaml", "shipped_scenarios", "validate_inertia",

@@ -201,6 +201,7 @@ def validate_scenario(s: Scenario) -> None:
             s.controller.validate()
         except ConfigError as e:
             raise E(str(e)) from None
+    s.antenna.validate(error=E)
     from antenna_drake.config.plausibility import check_scenario
 
     check_scenario(s)  # plausibility: a real mechanism (masses, inertias, stiffness order), not only ranges

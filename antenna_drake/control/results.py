@@ -26,6 +26,8 @@ _LABELS = {
     "platform_pose": ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"],
     "position_error_m": ["ex_m", "ey_m", "ez_m"],
     "rpy_error_rad": ["e_roll_rad", "e_pitch_rad", "e_yaw_rad"],
+    "boresight_error_rad": ["boresight_error_rad"],
+    "polarization_error_rad": ["polarization_error_rad"],
     "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(N)],
     "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(N)],
     "commanded_forces_n": [f"leg{i + 1}_command_n" for i in range(N)],
@@ -45,7 +47,7 @@ def csv_columns(logs: dict) -> tuple[list[str], np.ndarray]:
     for key, lab in _LABELS.items():
         if key in logs:
             names += lab
-            cols.append(logs[key])
+            cols.append(np.reshape(logs[key], (logs["time_s"].shape[0], -1)))
         if key == "actuator_forces_n":
             names += [f"bushing{i + 1}_deflection_m" for i in range(N)] + ["saturated"]
             cols += [np.linalg.norm(logs["bushing_deflection_m"], axis=-1), logs["saturated"][:, None]]
@@ -125,6 +127,9 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
         "run_config_yaml": run_yaml,
         "tracking_error_definition": "true platform pose from the plant state (never the sensors); position: "
                                      "p_d - p (world); rotation: E(rpy_d)^-1 log(R_d R^T), deg per roll/pitch/yaw",
+        "pointing_error_definition": "boresight: angle between the commanded and the actual dish axis (the "
+                                     "scenario's antenna.boresight_axis in the platform frame); polarization: the "
+                                     "rotation about that axis; final: mean over the last antenna.final_window_s",
         **(extra_metadata or {}),
     })
     files["metadata"] = atomic_write_json(out / "metadata.json", meta)

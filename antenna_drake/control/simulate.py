@@ -8,9 +8,20 @@ Position: ``p_d - p`` of the platform centre C (m, world); the reported
 Rotation: the proper rotation error ``e_R = log(R_d R^T)`` (axis-angle, world)
 expressed as roll, pitch and yaw increments at the desired attitude,
 ``E(rpy_d)^-1 e_R`` (equal to ``rpy_d - rpy`` to first order).
-``max_tracking_error_deg`` is the largest absolute value over the run and the
-three rotations; ``final_tracking_error_deg`` the same at the last sample
-(with the ``hold`` maneuver: the regulation error against steady wind).
+``max_tracking_error_deg`` is the largest roll/pitch/yaw component (absolute
+value over the run and the three rotations); ``final_tracking_error_deg`` the
+same at the last sample.
+
+Pointing (what the beam sees, :mod:`antenna_drake.pointing`): the dish axis is
+the scenario's ``antenna.boresight_axis`` in the platform frame.
+``max_boresight_error_deg`` / ``rms_boresight_error_deg`` are the largest and
+RMS angle between the commanded and the actual axis, ``max_polarization_error_deg``
+the largest rotation about the axis, ``final_boresight_error_deg`` /
+``final_boresight_error_rms_deg`` the mean / RMS over the last
+``antenna.final_window_s`` (with the ``hold`` maneuver: the regulation error
+against steady wind). The requirement (``pointing_requirement_deg``, from the
+antenna's beamwidth or the paper's bound, :func:`antenna_drake.config.antenna.pointing_requirement`)
+judges ``max_boresight_error_deg`` (``meets_requirement``).
 
 Integrator and bushings
 -----------------------
@@ -200,7 +211,7 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
              "integration_scheme": sim_config.integration_scheme}
     failure = monitor.failure
     t_end = duration if failure is None else float(ctx.get_time())
-    summary = summarize(logs, t_end, wall, plant_scenario.legs.force_limit_n)
+    summary = summarize(logs, t_end, wall, plant_scenario.legs.force_limit_n, antenna=scenario.antenna)
     setup = {**_setup(cl, config, k_bushing), "leg_damping_n_s_per_m": c_leg, "integrator": integrator}
     summary.update({"complete": failure is None, "failure": None if failure is None else failure.as_dict(),
                     "requested_duration_s": float(duration), "leg_model": setup["leg_model"],
@@ -256,6 +267,10 @@ def _collect_logs(cl, ctx) -> dict[str, Any]:
     logs = derive_signals(cl.plant, t, raw["plant_state"].data().T, raw["desired_pose"].data().T)
     logs["actuator_forces_n"] = raw["applied_actuator_force"].data().T
     logs["commanded_forces_n"] = raw["actuator_force_command"].data().T
+    from antenna_drake.pointing import pose_pointing_errors_rad
+
+    logs["boresight_error_rad"], logs["polarization_error_rad"] = pose_pointing_errors_rad(
+        logs["desired_pose"], logs["platform_pose"], cl.plant.scenario.antenna.axis_P)
     limit = cl.plant.scenario.legs.force_limit_n
     logs["saturated"] = np.any(np.abs(logs["commanded_forces_n"]) > limit, axis=1).astype(float)
     for key, name in (("encoder_leg_lengths", "encoder_leg_lengths_m"), ("load_cell_forces", "load_cell_forces_n"),
@@ -288,8 +303,29 @@ def _max(a) -> float:
     return float(np.max(a)) if np.size(a) else float("nan")
 
 
-def summarize(logs: dict, duration_s: float, wall_time_s: float, force_limit_n: float | None = None) -> dict:
-    """The run's headline numbers (JSON-ready; NaN where a log is empty)."""
+def pointing_summary(logs: dict, antenna=None) -> dict:
+    """Boresight figures of a run's logs and the antenna's requirement (module docstring; deg, JSON-ready).
+
+    ``antenna``: an :class:`~antenna_drake.config.antenna.AntennaConfig` (default: the default section, the
+    platform z axis and the paper's bound).
+    """
+    from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
+    from antenna_drake.pointing import pose_boresight_summary
+
+    a = AntennaConfig() if antenna is None else antenna
+    out = pose_boresight_summary(logs["time_s"], logs["desired_pose"], logs["platform_pose"], a.axis_P,
+                                 a.final_window_s)
+    req = pointing_requirement(a)
+    out.update({k: req[k] for k in ("beamwidth_deg", "pointing_requirement_deg", "requirement_source",
+                                    "frequency_ghz", "dish_diameter_m", "beamwidth_fraction", "boresight_axis")})
+    m = out["max_boresight_error_deg"]
+    out["meets_requirement"] = bool(np.isfinite(m) and m <= req["pointing_requirement_deg"])
+    return out
+
+
+def summarize(logs: dict, duration_s: float, wall_time_s: float, force_limit_n: float | None = None,
+              antenna=None) -> dict:
+    """The run's headline numbers (JSON-ready; NaN where a log is empty); ``antenna`` as :func:`pointing_summary`."""
     n = logs["time_s"].size
     rpy_deg = np.degrees(np.abs(logs["rpy_error_rad"])) if n else np.full((1, 3), np.nan)
     out = {
@@ -309,6 +345,7 @@ def summarize(logs: dict, duration_s: float, wall_time_s: float, force_limit_n: 
         "wall_time_s": float(wall_time_s),
         "real_time_factor": float(duration_s / wall_time_s) if wall_time_s > 0 else float("inf"),
     }
+    out.update(pointing_summary(logs, antenna))
     if "actuator_speed_m_s" in logs:
         out["max_actuator_speed_m_s"] = _max(np.abs(logs["actuator_speed_m_s"]))
         out["max_spring_deflection_m"] = _max(np.abs(logs["spring_deflection_m"]))
