@@ -14,7 +14,6 @@ from antenna_drake.config.validation import ConfigError
 from antenna_drake.control.model_error import controller_scenario, joint_offsets, sensor_errors, thermal_growth_m
 from antenna_drake.control.simulate import scaled_model_scenario, simulate_closed_loop
 from antenna_drake.scenario import load_scenario
-from antenna_drake.uncertainty.model_error import boresight_of_logs
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +109,7 @@ def test_hold_settles_where_the_models_kinematics_put_it(cal):
     from antenna_drake.pointing import boresight_errors_rad
 
     b_pred = float(np.degrees(boresight_errors_rad(kin.rpy_to_rotation(X_d[3:]), kin.rpy_to_rotation(X[3:]))[0]))
-    b_sim = boresight_of_logs(r.logs)["final_boresight_error_deg"]
+    b_sim = r.summary["final_boresight_error_deg"]
     assert b_pred > 1e-3  # a visible bias (50 um on a 1.1 m base, 5 K on 1.3 m legs)
     assert b_sim == pytest.approx(b_pred, rel=0.05)
     np.testing.assert_allclose(X_sim[3:], X[3:], atol=0.05 * np.abs(X[3:] - X_d[3:]).max())

@@ -228,19 +228,18 @@ def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = N
     :class:`~antenna_drake.config.model_error.ModelErrorConfig`, default none) is applied over it.
     ``wind``: a :class:`~antenna_drake.config.wind.WindConfig` (default none); ``sensors``: a
     :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). The boresight error
-    is :func:`antenna_drake.pointing.boresight_summary` of the run's desired and true attitude.
+    is the run summary's (about the scenario's boresight axis).
     """
     from antenna_drake.config.model_error import ModelErrorConfig
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.config.sensors import SensorsConfig
     from antenna_drake.control.simulate import simulate_closed_loop
-    from antenna_drake.uncertainty.model_error import boresight_of_logs
 
     cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors,
                            model_error=ModelErrorConfig() if model_error is None else model_error)
     r = simulate_closed_loop(scenario, maneuver, cfg, controller_scenario=controller_scenario)
     sm = r.summary
-    return {"max_boresight_error_deg": float(boresight_of_logs(r.logs)["max_boresight_error_deg"]),
+    return {"max_boresight_error_deg": float(sm["max_boresight_error_deg"]),
             "max_tracking_error_deg": float(sm["max_tracking_error_deg"]),
             "max_position_error_m": float(sm["max_position_error_m"]),
             "max_actuator_force_n": float(sm["max_actuator_force_n"])}

@@ -48,15 +48,6 @@ def model_error_from_values(values: dict, base: ModelErrorConfig | None = None) 
     return out
 
 
-def boresight_of_logs(logs: dict, final_window_s: float = 0.2) -> dict:
-    """:func:`antenna_drake.pointing.boresight_summary` of a run's logs (desired against true attitude)."""
-    from antenna_drake.kinematics import rpy_to_rotation
-    from antenna_drake.pointing import boresight_summary
-
-    return boresight_summary(logs["time_s"], rpy_to_rotation(logs["desired_pose"][:, 3:]),
-                             rpy_to_rotation(logs["platform_pose"][:, 3:]), final_window_s=final_window_s)
-
-
 def _terms_of(error: ModelErrorConfig) -> list[tuple[str, ModelErrorConfig]]:
     """Each non-zero term of ``error`` alone (joint offsets and the thermal settings kept with their term)."""
     exact = ModelErrorConfig(joint_position_seed=error.joint_position_seed,
@@ -92,8 +83,10 @@ def bias_per_term(scenario, error: ModelErrorConfig, maneuver="paper", hold_s: f
     def final(me: ModelErrorConfig) -> float:
         cfg = SimulationConfig(duration_s=duration, sensors=SensorsConfig(noise=False), model_error=me,
                                controller=controller)
-        r = simulate_closed_loop(scenario, man, cfg)
-        return boresight_of_logs(r.logs, final_window_s)["final_boresight_error_deg"]
+        sc = scenario
+        if final_window_s != sc.antenna.final_window_s:
+            sc = dataclasses.replace(sc, antenna=dataclasses.replace(sc.antenna, final_window_s=final_window_s))
+        return float(simulate_closed_loop(sc, man, cfg).summary["final_boresight_error_deg"])
 
     e0 = final(ModelErrorConfig())
     rows: list[dict[str, Any]] = []
@@ -121,4 +114,4 @@ def range_edges(config) -> ModelErrorConfig:
     return model_error_from_values(values)
 
 
-__all__ = ["PREFIX", "range_edges", "STUDY_PARAMETERS", "TERMS", "bias_per_term", "boresight_of_logs", "model_error_from_values"]
+__all__ = ["PREFIX", "range_edges", "STUDY_PARAMETERS", "TERMS", "bias_per_term", "model_error_from_values"]
