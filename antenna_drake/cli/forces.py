@@ -1,4 +1,10 @@
-"""``antenna-drake forces``: maximum actuator forces over a roll or pitch swing (paper Table 2)."""
+"""``antenna-drake forces``: maximum actuator forces over a roll or pitch swing (paper Table 2).
+
+Every sample is judged against the scenario's actuator limits (force ``legs.force_limit_n``, nut speed
+``actuator.speed_limit_m_s`` against the leg length rate, stroke ``legs.length_min_m``/``length_max_m``):
+the JSON gives ``samples_beyond_limits`` (a count), ``within_limits`` (every sample inside) and the legs
+beyond a limit; ``--out FILE.csv`` writes the samples with a ``within_limits`` column.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +16,10 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, csv_text, write_output_file
+
+#: How every --out table of this command starts (recognises the files --force may replace).
+TABLE_MARKER = "time_s,leg1_force_n,"
 
 NAME = "forces"
 HELP = ("actuator forces of the six legs over a sinusoidal roll or pitch swing (closed-form Newton-Euler "
@@ -50,6 +60,8 @@ def add_arguments(parser):
                              "rest, over T/2 (the reading of Table 2 supported by hypothesis H3)")
     parser.add_argument("--samples", type=int, default=motion.DEFAULT_SAMPLES, metavar="N",
                         help=f"time samples over the period, [2, 1000000] (default {motion.DEFAULT_SAMPLES})")
+    add_output_file_arguments(parser, "FILE.csv", "write every sample (time, leg forces, leg speeds, "
+                                                  "within_limits) as CSV")
     add_json_argument(parser)
 
 
@@ -79,6 +91,8 @@ def run(args) -> CommandResult:
     if args.added_load_kg is not None and args.load_kg is not None:
         raise UsageError("--load-kg replaces the payload, --added-load-kg adds to it: give one of them")
     size = _parse_size(args.load_size_m)
+    out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
+                                                          marker=TABLE_MARKER)
     scenario = load_scenario_arg(args)
     added = None
     if args.added_load_kg is not None:
@@ -98,9 +112,48 @@ def run(args) -> CommandResult:
     semantics = {"replace": "payload mass REPLACED", "add": "load ADDED to the payload",
                  "scenario": "the scenario's payload"}[d["load_semantics"]]
     geometry = d.get("load_geometry") or (added.description if added is not None else "")
-    text = format_table2([result]) + "\n" + "\n".join([
+    speed, inside, judged = _limits(scenario, result)
+    d.update(judged)
+    lines = [
         f"load: {semantics}" + (f" ({geometry})" if geometry else "") + f"; payload {result.load_kg:g} kg",
         "time of max (s) " + " ".join(f"{v:9.3f}" for v in result.time_of_max_s),
         "static (N)      " + " ".join(f"{v:9.1f}" for v in result.static_force_n),
-    ])
+        "peak speed (m/s)" + " ".join(f"{v:9.4f}" for v in judged["peak_leg_speed_m_s"]),
+        f"limits: force {judged['force_limit_n']:g} N, speed {judged['speed_limit_m_s']:g} m/s: "
+        + ("every sample within limits" if judged["within_limits"] else
+           f"{judged['samples_beyond_limits']} of {inside.size} samples BEYOND A LIMIT (legs "
+           f"{', '.join(str(i) for i in judged['legs_beyond_limits'])}; first at t = "
+           f"{judged['first_time_beyond_limits_s']:.3f} s)"),
+    ]
+    if out is not None:
+        cols = (["time_s"] + [f"leg{i + 1}_force_n" for i in range(6)] + [f"leg{i + 1}_speed_m_s" for i in range(6)]
+                + ["within_limits"])
+        rows = [[t, *f, *v, int(ok)] for t, f, v, ok in zip(result.t_s.tolist(), result.tau_n.tolist(),
+                                                             speed.tolist(), inside.tolist())]
+        d["output_path"] = str(write_output_file(out, csv_text(cols, rows)))
+        lines.append(f"wrote {d['output_path']}")
+    text = format_table2([result]) + "\n" + "\n".join(lines)
     return CommandResult(d, text)
+
+
+def _limits(scenario, result):
+    """(leg speeds (N, 6) m/s, within_limits (N,), JSON keys) of a force study against the scenario's limits."""
+    import numpy as np
+
+    from antenna_drake import kinematics as kin
+
+    speed = kin.leg_rates(scenario.geometry(), result.X, result.V).length_rates
+    L = kin.leg_lengths(scenario.geometry(), result.X)
+    f_lim, v_lim = float(scenario.legs.force_limit_n), float(scenario.actuator.speed_limit_m_s)
+    ok_leg = ((np.abs(result.tau_n) <= f_lim) & (np.abs(speed) <= v_lim)
+              & (L >= scenario.legs.length_min_m) & (L <= scenario.legs.length_max_m))
+    inside = np.all(ok_leg, axis=1)
+    out = np.flatnonzero(~inside)
+    return speed, inside, {
+        "force_limit_n": f_lim, "speed_limit_m_s": v_lim, "within_limits": bool(inside.all()),
+        "samples_beyond_limits": int(out.size), "num_samples": int(inside.size),
+        "legs_beyond_limits": [int(i) + 1 for i in np.flatnonzero(~ok_leg.all(axis=0))],
+        "first_time_beyond_limits_s": float(result.t_s[out[0]]) if out.size else None,
+        "peak_leg_speed_m_s": np.abs(speed).max(axis=0).tolist(),
+        "tension_legs": [int(i) + 1 for i in np.flatnonzero(result.tau_n.min(axis=0) < 0.0)],
+    }

@@ -251,5 +251,7 @@ def _run(args) -> CommandResult:
     text = (f"{res.num_samples} samples ({', '.join(f'{k} {v}' for k, v in res.status_counts.items() if v)}) "
             f"in {res.num_chunks} chunks ({res.chunks_reused} resumed, {res.chunks_computed} computed), "
             f"{res.wall_time_s:.2f} s -> {res.output_path}"
+            + (f"\nBEYOND A LIMIT: {res.samples_beyond_limits} ok samples (within_limits = 0: a leg force, speed or "
+               f"length beyond the scenario's limits)" if res.samples_beyond_limits else "")
             + "".join(f"\nmap: {f}" for f in d.get("map_files", [])))
     return CommandResult(d, text)

@@ -61,12 +61,37 @@ class ChunkResult:
     build_time_s: float = 0.0  # time spent building them (s), part of compute_time_s
 
 
+#: The column after ``reason``: 1 where every limit a metric declares (:attr:`Metric.limits`) holds, 0 where a sample is
+#: beyond one, empty (NaN) where the sample is not ``ok``.
+WITHIN_LIMITS = "within_limits"
+
+
 def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]:
-    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, the metric columns."""
-    cols = ["sample_index", *names, "status", "reason"]
+    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, ``within_limits``, the metric
+    columns."""
+    cols = ["sample_index", *names, "status", "reason", WITHIN_LIMITS]
     for m in metrics:
         cols.extend(m.columns)
     return cols
+
+
+def _field(scenario: Scenario, path: str) -> float:
+    obj: object = scenario
+    for part in path.split("."):
+        obj = getattr(obj, part)
+    return float(obj)  # type: ignore[arg-type]  # a numeric field (checked by register_metric)
+
+
+def within_limits(scenario: Scenario, metrics: Sequence[Metric], values: dict, rows) -> np.ndarray:
+    """1.0 where each of ``rows`` is inside every limit the metrics declare (NaN values do not count), else 0.0."""
+    ok = np.ones(len(rows), dtype=bool)
+    for m in metrics:
+        for column, sense, path in m.limits:
+            v = values[column][rows]
+            lim = _field(scenario, path)
+            beyond = v > lim if sense == "<=" else v < lim
+            ok &= ~(np.isfinite(v) & beyond)
+    return ok.astype(float)
 
 
 def header_line(names: Sequence[str], metrics: Sequence[Metric]) -> str:
@@ -118,10 +143,11 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     names = list(task.names)
     n = task.rows.shape[0]
     cols = result_columns(names, task.metrics)
-    metric_cols = cols[len(names) + 3:]
+    metric_cols = cols[len(names) + 4:]
     values = {c: np.full(n, np.nan) for c in metric_cols}
     status = np.array(["ok"] * n, dtype=object)
     reason = np.array([""] * n, dtype=object)
+    inside = np.full(n, np.nan)
     scen_j = [j for j, nm in enumerate(names) if PARAMETERS[nm].kind == "scenario"]
     keys = [tuple(task.rows[i, scen_j]) for i in range(n)]
 
@@ -160,13 +186,16 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
             except Exception as e:  # one metric failing must not stop the sweep
                 for i in live:
                     fail(i, f"{m.name}: {type(e).__name__}: {e}")
+        judged = rows_i[status[rows_i] == "ok"]
+        inside[judged] = within_limits(scenario, task.metrics, values, judged)
         build_s += ctx.build_time_s - b0
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     for i in range(n):
         w.writerow([_fmt(int(task.sample_index[i])), *[_fmt(x) for x in task.rows[i]], status[i], reason[i],
-                    *[_fmt(values[c][i]) for c in metric_cols]])
+                    _fmt(inside[i]), *[_fmt(values[c][i]) for c in metric_cols]])
     counts = {s: int(np.sum(status == s)) for s in STATUSES}
+    counts["beyond_limits"] = int(np.sum(inside == 0.0))
     return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0,
                        GROUP_BUILDS["count"] - builds0, build_s)
 

@@ -83,6 +83,9 @@ class Metric:
 
     name: str = "metric"
     columns: tuple[str, ...] = ()
+    #: Limits a sample must keep: ``(column, "<=" or ">=", scenario field path)``, e.g.
+    #: ``("static_force_max_abs_n", "<=", "legs.force_limit_n")``; judged into the sweep's ``within_limits``.
+    limits: tuple[tuple[str, str, str], ...] = ()
 
     def evaluate(self, ctx: GroupContext, X: np.ndarray) -> dict[str, np.ndarray]:  # pragma: no cover
         raise NotImplementedError
@@ -100,6 +103,7 @@ class KinematicsMetric(Metric):
 
     name = "kinematics"
     columns = ("leg_length_min_m", "leg_length_max_m", "jacobian_condition")
+    limits = (("leg_length_min_m", ">=", "legs.length_min_m"), ("leg_length_max_m", "<=", "legs.length_max_m"))
 
     def evaluate(self, ctx, X):
         L = kin.leg_lengths(ctx.geometry, X)
@@ -130,6 +134,7 @@ class StaticForcesMetric(Metric):
 
     name = "static_forces"
     columns = ("static_force_min_n", "static_force_max_n", "static_force_max_abs_n")
+    limits = (("static_force_max_abs_n", "<=", "legs.force_limit_n"),)
 
     def preload(self):
         import antenna_drake.closed_form  # noqa: F401
@@ -155,6 +160,7 @@ class DynamicForcesMetric(Metric):
 
     name = "dynamic_forces"
     columns = ("dynamic_force_max_abs_n", "dynamic_force_increase_n")
+    limits = (("dynamic_force_max_abs_n", "<=", "legs.force_limit_n"),)
 
     def __init__(self, swing_rate_deg_s: float = 20.0, swing_accel_deg_s2: float = 40.0):
         self.swing_rate_deg_s = _checked(in_range, swing_rate_deg_s, "dynamic_forces.swing_rate_deg_s", 0, 3600)
@@ -291,15 +297,21 @@ class TrackingMetric(Metric):
     One headless simulation per scenario group (the manoeuvre starts at the
     home pose, so pose parameters do not enter: every sample of a scenario
     gets the same values). Opt-in (seconds per scenario). Columns:
-    ``max_tracking_error_deg`` (largest roll/pitch/yaw error, deg),
+    ``max_tracking_error_deg`` (largest roll/pitch/yaw component, deg),
     ``max_position_error_m`` (m), ``closed_loop_max_force_n`` (N),
-    ``closed_loop_real_time_factor`` (1; a timing, not a result of the model).
+    ``closed_loop_real_time_factor`` (1; a timing, not a result of the model),
+    ``max_boresight_error_deg``, ``rms_boresight_error_deg`` and ``final_boresight_error_deg``
+    (the angle between the commanded and the actual dish axis, deg; final: the mean over the antenna's
+    final window) and ``closed_loop_max_speed_m_s`` (largest nut speed, m/s; NaN for ideal-force legs).
     The manoeuvre name is checked when the metric is made (before any work).
     """
 
     name = "tracking"
     columns = ("max_tracking_error_deg", "max_position_error_m", "closed_loop_max_force_n",
-               "closed_loop_real_time_factor")
+               "closed_loop_real_time_factor", "max_boresight_error_deg", "rms_boresight_error_deg",
+               "final_boresight_error_deg", "closed_loop_max_speed_m_s")
+    limits = (("closed_loop_max_force_n", "<=", "legs.force_limit_n"),
+              ("closed_loop_max_speed_m_s", "<=", "actuator.speed_limit_m_s"))
 
     def __init__(self, maneuver: str = "paper", duration_s: float | None = None):
         if duration_s is not None:
@@ -324,7 +336,10 @@ class TrackingMetric(Metric):
         return {"max_tracking_error_deg": np.full(n, sm["max_tracking_error_deg"]),
                 "max_position_error_m": np.full(n, sm["max_position_error_m"]),
                 "closed_loop_max_force_n": np.full(n, sm["max_actuator_force_n"]),
-                "closed_loop_real_time_factor": np.full(n, sm["real_time_factor"])}
+                "closed_loop_real_time_factor": np.full(n, sm["real_time_factor"]),
+                **{c: np.full(n, sm[c]) for c in ("max_boresight_error_deg", "rms_boresight_error_deg",
+                                                  "final_boresight_error_deg")},
+                "closed_loop_max_speed_m_s": np.full(n, sm.get("max_actuator_speed_m_s", np.nan))}
 
 
 def _known_maneuvers() -> list[str]:
@@ -339,7 +354,7 @@ METRICS: dict[str, type[Metric]] = {}
 #: What ``antenna-drake sweep`` evaluates without ``--metrics`` (tracking is opt-in: seconds per scenario).
 CLI_DEFAULT_METRICS: tuple[str, ...] = ("kinematics", "static_forces", "dynamic_forces", "modal", "harmonic")
 DEFAULT_METRICS: tuple[str, ...] = ("kinematics",)
-_RESERVED_COLUMNS = {"sample_index", "status", "reason"}
+_RESERVED_COLUMNS = {"sample_index", "status", "reason", "within_limits"}
 
 
 def register_metric(name: str, cls: type, *, replace: bool = False) -> type:
@@ -368,6 +383,18 @@ def register_metric(name: str, cls: type, *, replace: bool = False) -> type:
         owner = taken.get(clash[0], "a parameter or reserved column") if clash else "itself"
         raise SweepSpecError("metrics", f": {name}: column '{clash[0] if clash else cols}' is already used by "
                                         f"{owner}")
+    for lim in tuple(getattr(cls, "limits", ())):
+        ok = isinstance(lim, tuple) and len(lim) == 3 and lim[0] in cols and lim[1] in ("<=", ">=")
+        try:
+            obj = Scenario()
+            for part in str(lim[2]).split("."):
+                obj = getattr(obj, part)
+            ok = ok and isinstance(obj, (int, float)) and not isinstance(obj, bool)
+        except (AttributeError, IndexError, TypeError):
+            ok = False
+        if not ok:
+            raise SweepSpecError("metrics", f": {name}: limit {lim!r} must be (one of its columns, '<=' or '>=', "
+                                            f"a numeric scenario field such as 'legs.force_limit_n')")
     METRICS[name] = cls
     return cls
 

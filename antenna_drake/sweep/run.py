@@ -47,6 +47,8 @@ class SweepResult:
     workers: int
     scheduler: str | None
     worker_processes: int = 0  # local worker processes started (besides this one)
+    # ok samples beyond a limit a metric declares (within_limits = 0: a leg force, speed or length).
+    samples_beyond_limits: int = 0
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -221,7 +223,8 @@ def run_sweep(
     status_counts = {s: int(counts.get(s, 0)) for s in STATUSES}
     return SweepResult(out, rows, len(tasks), min(computed, len(tasks)), len(tasks) - min(computed, len(tasks)),
                        status_counts, time.perf_counter() - t0, workers if scheduler is None else 0,
-                       None if dask is None else dask.label, local.started if executor is None else 0)
+                       None if dask is None else dask.label, local.started if executor is None else 0,
+                       int(counts.get("beyond_limits", 0)))
 
 
 def _same_sweep_parts(out: Path, header: dict) -> bool:
