@@ -39,6 +39,14 @@ name:
     SIGINT or SIGTERM arrived during the simulation (see :func:`stop_on_signals`);
     the run stops at the next check.
 
+The periodic checks cannot be outrun: after the simulation every logged sample is
+checked once more, vectorised (:meth:`HealthMonitor.check_logs`: every logged
+signal finite, the bushing and spring deflections and the nut speeds within their
+limits), and the state at the end is checked like a periodic check
+(:meth:`HealthMonitor.check_final`). A run shorter than ``check_period_s``, or one
+that blows up between two checks, is therefore never reported complete; the first
+offending logged sample names the time.
+
 Default bushing limit
 ---------------------
 The bushing closes a kinematic loop that is rigid in the real mechanism; its
@@ -288,6 +296,66 @@ class HealthMonitor(LeafSystem):
                               f"interrupted: {name} received, simulation stopped at t = {t:.6g} s")
         status = self.check(t, self._state.Eval(context), self._command.Eval(context))
         return EventStatus.Succeeded() if status is None else status
+
+    def check_final(self, root_context) -> HealthFailure | None:
+        """Every check once more on the state at the end of a run (``root_context``: the diagram's context)."""
+        if self.failure is None:
+            ctx = self.GetMyContextFromRoot(root_context)
+            self.check(root_context.get_time(), np.asarray(self._state.Eval(ctx), float),
+                       np.asarray(self._command.Eval(ctx), float))
+        return self.failure
+
+    def check_logs(self, logs: dict) -> HealthFailure | None:
+        """The first logged sample that breaks a limit (vectorised over the whole log), or None.
+
+        Checks: every logged signal finite; ``|d_i|`` of ``bushing_deflection_m``, ``|spring_deflection_m|`` and
+        ``|actuator_speed_m_s|`` within the limits of the periodic checks. Sets :attr:`failure` when one fails.
+        """
+        if self.failure is not None:
+            return self.failure
+        t = np.asarray(logs["time_s"], float)
+        if t.size == 0:
+            return None
+        first: list[tuple[int, str, float | None, float | None, str]] = []
+        bad = np.zeros(t.size, bool)
+        names = []
+        for key, value in logs.items():
+            a = np.asarray(value)
+            if a.dtype.kind in "fc" and a.ndim >= 1 and a.shape[0] == t.size:
+                nf = ~np.isfinite(a.reshape(t.size, -1)).all(axis=1)
+                if nf.any():
+                    names.append(key)
+                    bad |= nf
+        if bad.any():
+            k = int(np.argmax(bad))
+            first.append((k, "non_finite_state", None, None,
+                          f"non_finite_state: logged signals are not finite at t = {t[k]:.6g} s "
+                          f"({', '.join(sorted(names))}; limit: every logged value finite)"))
+        checks = [("bushing_deflection", "bushing", np.linalg.norm(np.asarray(logs["bushing_deflection_m"]), axis=-1)
+                   if "bushing_deflection_m" in logs else None, self.max_bushing_deflection_m,
+                   "deflected", "m", "max_bushing_deflection_m")]
+        if self._ap.series_elastic:
+            checks += [("spring_deflection", "spring of leg", np.abs(np.asarray(logs.get("spring_deflection_m")))
+                        if "spring_deflection_m" in logs else None, self.max_spring_deflection_m,
+                        "deflected", "m", "max_spring_deflection_m"),
+                       ("actuator_speed", "nut of leg", np.abs(np.asarray(logs.get("actuator_speed_m_s")))
+                        if "actuator_speed_m_s" in logs else None, self.max_actuator_speed_m_s,
+                        "moved at", "m/s", "max_actuator_speed_factor x actuator.speed_limit_m_s")]
+        for condition, what, values, limit, verb, unit, name in checks:
+            if values is None:
+                continue
+            over = np.asarray(values, float) > limit
+            if over.any():
+                k, leg = np.unravel_index(int(np.argmax(over)), over.shape)
+                value = float(values[k, leg])
+                first.append((int(k), condition, value, float(limit),
+                              f"{condition}: {what} {leg + 1} {verb} {value:.4g} {unit} at t = {t[k]:.6g} s (a "
+                              f"logged sample), above the limit {name} = {limit:.4g} {unit}"))
+        if not first:
+            return None
+        k, condition, value, limit, message = min(first, key=lambda f: f[0])
+        self.failure = HealthFailure(condition, float(t[k]), value, limit, message)
+        return self.failure
 
     def check(self, t: float, x: np.ndarray, command: np.ndarray):
         """Every check at time t for plant state x and force command; None or the terminating status."""

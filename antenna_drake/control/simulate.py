@@ -194,6 +194,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
         cl.meshcat_visualizer.PublishRecording()
 
     logs = _collect_logs(cl, ctx)
+    if monitor.failure is None:  # the checks between the periodic ones: every logged sample, then the end state
+        monitor.check_logs(logs)
+        monitor.check_final(ctx)
     integ = sim.get_integrator()
     stats = {"num_steps_taken": int(integ.get_num_steps_taken()),
              "num_derivative_evaluations": int(integ.get_num_derivative_evaluations()),
