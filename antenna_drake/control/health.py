@@ -353,8 +353,8 @@ class HealthMonitor(LeafSystem):
                               f"logged sample), above the limit {name} = {limit:.4g} {unit}"))
         if not first:
             return None
-        k, condition, value, limit, message = min(first, key=lambda f: f[0])
-        self.failure = HealthFailure(condition, float(t[k]), value, limit, message)
+        k0, condition0, value0, limit0, message0 = min(first, key=lambda f: f[0])
+        self.failure = HealthFailure(condition0, float(t[k0]), value0, limit0, message0)
         return self.failure
 
     def check(self, t: float, x: np.ndarray, command: np.ndarray):
