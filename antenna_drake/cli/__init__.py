@@ -40,6 +40,7 @@ COMMAND_MODULES = [
     "forces",
     "modal",
     "frf",
+    "size",
 ]
 
 
