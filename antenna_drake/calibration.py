@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from antenna_drake.scenario import Scenario, ScenarioError
+from antenna_drake.config.scenario import Scenario, ScenarioError
 
 
 class CalibrationError(ValueError):
@@ -269,7 +269,7 @@ def covariance_path(scenario_path: str | Path) -> Path:
     For a shipped scenario (in the package's scenario folder, where every ``*.yaml`` is a scenario) it is
     ``scenarios/uncertainty/NAME.covariance.yaml``.
     """
-    from antenna_drake.scenario import scenario_dir
+    from antenna_drake.config.scenario import scenario_dir
 
     p = Path(scenario_path)
     stem = p.name[:-len(p.suffix)] if p.suffix in (".yaml", ".yml") else p.name
@@ -301,19 +301,6 @@ def covariance_record(result: CalibrationResult, scenario_name: str, pose_rpy_de
         sensitivity=[[float(x) for x in row] for row in result.sensitivity],
         log_covariance=[[float(x) for x in row] for row in result.log_covariance],
     )
-
-
-# The paper's calibration (calibrate_paper and its parameters) lives in antenna_drake.paper.calibration;
-# the old names stay importable from here.
-_MOVED_TO_PAPER = ("calibrate_paper", "calibrated_scenario_yaml", "PAPER_CALIBRATION_PARAMETERS")
-
-
-def __getattr__(name):
-    if name in _MOVED_TO_PAPER:
-        from antenna_drake.paper import calibration as _paper
-
-        return getattr(_paper, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["calibrate", "CalibrationResult", "CalibrationError", "known_parameters", "set_parameters",

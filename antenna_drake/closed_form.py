@@ -76,7 +76,7 @@ import math
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.scenario import Scenario, inertia_matrix
+from antenna_drake.config.scenario import Scenario, inertia_matrix
 
 __all__ = ["ClosedFormModel", "LegReactions"]
 

@@ -28,8 +28,8 @@ import dataclasses
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from antenna_drake.config.scenario import Scenario
 from antenna_drake.plant import AntennaPlant, build_plant
-from antenna_drake.scenario import Scenario
 
 
 def rigid_loop_scenario(scenario: Scenario) -> Scenario:

@@ -21,7 +21,7 @@ at 10 t.
 
 Examples
 --------
->>> from antenna_drake.scenario import load_scenario
+>>> from antenna_drake.config.scenario import load_scenario
 >>> s = add_load(load_scenario("paper_calibrated"), block_load(10000.0, com_height_m=0.0))
 >>> round(s.payload.mass_kg, 1), round(s.payload.com_m[2], 4)
 (12248.7, 0.0193)
@@ -34,8 +34,8 @@ import math
 
 import numpy as np
 
+from antenna_drake.config.scenario import PayloadParams, Scenario, ScenarioError
 from antenna_drake.config.validation import inertia_matrix
-from antenna_drake.scenario import PayloadParams, Scenario, ScenarioError
 
 #: Size of the default block load (x, y, z edge lengths), m (assumed; module docstring).
 DEFAULT_BLOCK_SIZE_M = (1.5, 1.5, 1.0)

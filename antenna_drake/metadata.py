@@ -53,7 +53,7 @@ def run_metadata(scenario=None, seed: int | None = None, extra: dict | None = No
         "seed": seed,
     }
     if scenario is not None:
-        from antenna_drake.scenario import scenario_to_yaml
+        from antenna_drake.config.scenario import scenario_to_yaml
 
         d["scenario_name"] = scenario.name
         d["scenario_yaml"] = scenario_to_yaml(scenario)

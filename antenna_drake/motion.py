@@ -36,8 +36,8 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.scenario import Scenario
 from antenna_drake.loads import LoadChange, replace_payload_mass, with_load
-from antenna_drake.scenario import Scenario
 
 AXES = {"roll": 0, "pitch": 1}
 SHAPES = ("sine", "ramp")
@@ -175,20 +175,6 @@ def force_study(scenario: Scenario, profile: SwingProfile, load_kg: float | None
     static = model.actuator_forces(g.home_pose, np.zeros(6), np.zeros(6))
     return ForceStudyResult(profile, float(sc.payload.mass_kg), sc.name, t, X, V, Vd, tau, np.abs(tau).max(axis=0),
                             t[k], static, change)
-
-
-# The paper's Table 2 study, its layout and load cases live in antenna_drake.paper.forces / paper.tables;
-# the old names stay importable from here.
-_MOVED_TO_PAPER = {"table2_study": "antenna_drake.paper.forces", "format_table": "antenna_drake.paper.tables"}
-
-
-def __getattr__(name):
-    if name in _MOVED_TO_PAPER:
-        import importlib
-
-        return getattr(importlib.import_module(_MOVED_TO_PAPER[name]), "format_table2" if name == "format_table"
-                       else name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["AXES", "DEFAULT_AMPLITUDE_DEG", "DEFAULT_PERIOD_S", "DEFAULT_SAMPLES", "SHAPES", "ForceStudyResult",

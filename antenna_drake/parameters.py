@@ -16,7 +16,7 @@ and name the parameter, never a command-line flag.
 
 Examples
 --------
->>> from antenna_drake.scenario import load_scenario
+>>> from antenna_drake.config.scenario import load_scenario
 >>> s = apply_parameters(load_scenario("paper_10t"), {"payload_mass_kg": 5000.0})
 >>> round(s.payload.inertia_kg_m2[0], 3)
 1354.167

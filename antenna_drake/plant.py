@@ -46,7 +46,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from antenna_drake import kinematics as kin
 from antenna_drake import sdf_model
-from antenna_drake.scenario import Scenario, ScenarioError, inertia_matrix
+from antenna_drake.config.scenario import Scenario, ScenarioError, inertia_matrix
 
 
 def configure_parser(parser: Parser) -> Parser:

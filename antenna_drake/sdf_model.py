@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.scenario import Scenario, layout_joint_positions
+from antenna_drake.config.scenario import Scenario, layout_joint_positions
 
 PACKAGE_NAME = "antenna_drake"
 DEFAULT_SDF_FILENAME = "antenna_6ups.sdf"

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.scenario import Scenario
+from antenna_drake.config.scenario import Scenario
 
 #: Keys of one leg's row, in table order.
 LEG_KEYS = ("leg", "peak_force_n", "rms_force_n", "min_force_n", "max_force_n", "tension", "peak_speed_m_s",
@@ -386,7 +386,7 @@ def run_folder_scenario(folder: str | Path) -> Scenario:
     """The scenario a run folder was simulated with (``metadata.json``'s ``scenario_yaml``)."""
     import json
 
-    from antenna_drake.scenario import ScenarioError, scenario_from_yaml_string
+    from antenna_drake.config.scenario import ScenarioError, scenario_from_yaml_string
 
     meta_path = Path(folder) / "metadata.json"
     try:

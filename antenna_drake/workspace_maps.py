@@ -91,16 +91,3 @@ def force_column(data) -> str:
         if c in d:
             return c
     raise ValueError("the sweep has no actuator-force column (run it with the static_forces or dynamic_forces metric)")
-
-
-# The figures live in antenna_drake.plots.workspace_maps (computation modules import no matplotlib);
-# the old names stay importable from here.
-_MOVED_TO_PLOTS = ("plot_workspace_map", "plot_workspace_maps")
-
-
-def __getattr__(name):
-    if name in _MOVED_TO_PLOTS:
-        from antenna_drake.plots import workspace_maps as _figures
-
-        return getattr(_figures, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

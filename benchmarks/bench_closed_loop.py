@@ -36,8 +36,8 @@ import numpy as np  # noqa: E402
 from pydrake.systems.analysis import SimulatorConfig  # noqa: E402
 
 from antenna_drake.config.run import SimulationConfig  # noqa: E402
+from antenna_drake.config.scenario import load_scenario  # noqa: E402
 from antenna_drake.control.simulate import simulate_closed_loop  # noqa: E402
-from antenna_drake.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

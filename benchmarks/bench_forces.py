@@ -13,8 +13,8 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.drake_dynamics import DrakeInverseDynamics
-from antenna_drake.scenario import load_scenario
 
 
 def best_of(fn, repeats):

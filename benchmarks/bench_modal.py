@@ -33,7 +33,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     from antenna_drake.analysis.frf import harmonic_response
     from antenna_drake.analysis.modal import ModalAnalyser, frequency_map, pose_from_angles
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     an = ModalAnalyser(load_scenario(args.scenario))
     X = pose_from_angles(an, 20.0)

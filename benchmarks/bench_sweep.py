@@ -80,7 +80,7 @@ def _startup(method: str) -> float:
     import numpy as np
 
     from antenna_drake import sweep as sw
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.sweep import executors
 
     s = load_scenario("paper_k1")
@@ -97,7 +97,7 @@ def _startup(method: str) -> float:
 
 def measure(repeats: int, columnar: int) -> list[dict]:
     from antenna_drake import sweep as sw
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.sweep import executors
 
     scenario = load_scenario("paper_calibrated")
@@ -183,7 +183,7 @@ def _columnar(n: int) -> list[dict]:
         return [dict(benchmark="csv vs parquet", value=0.0, unit="", detail="pyarrow is not installed",
                      target="", ok=None)]
     from antenna_drake import sweep as sw
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     s = load_scenario("paper_calibrated")
     spec = sw.make_spec(["roll_deg=-20:20:1000", f"pitch_deg=-20:20:{max(n // 1000, 1)}"])

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from antenna_drake.scenario import load_scenario  # noqa: E402
+from antenna_drake.config.scenario import load_scenario  # noqa: E402
 
 
 @pytest.fixture(scope="session")

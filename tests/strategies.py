@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from antenna_drake import kinematics as kin
-from antenna_drake.scenario import Scenario, layout_joint_positions
+from antenna_drake.config.scenario import Scenario, layout_joint_positions
 
 
 @st.composite

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from antenna_drake.cli import main
-from antenna_drake.scenario import ScenarioError, load_scenario, scenario_from_yaml_string
+from antenna_drake.config.scenario import ScenarioError, load_scenario, scenario_from_yaml_string
 
 YAML_CASES = [
     ("platform: {mass_kg: 0.0}", r"platform\.mass_kg = 0 kg must be > 0 \(allowed range \(0, 1e\+06\] kg\)"),

@@ -68,9 +68,9 @@ def test_bad_input_names_argument(payload_scenario):
 def test_shipped_calibrated_scenario_is_the_fit():
     """paper_calibrated.yaml is what calibrate_paper() computes (not typed in), and it matches the fitted row."""
     from antenna_drake.analysis.modal import modal_analysis
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.paper.calibration import calibrate_paper
     from antenna_drake.paper.values import TABLE3_FREQUENCIES_HZ
-    from antenna_drake.scenario import load_scenario
 
     shipped = load_scenario("paper_calibrated")
     fresh = calibrate_paper()
@@ -84,8 +84,8 @@ def test_shipped_calibrated_scenario_is_the_fit():
         assert np.max(np.abs(f - target) / target) < 0.01, method
     # The shipped covariance is the fresh fit's: same parameters, values, sensitivities and covariance.
     from antenna_drake.calibration import covariance_path
+    from antenna_drake.config.scenario import resolve_scenario_path
     from antenna_drake.config.uncertainty import load_covariance
-    from antenna_drake.scenario import resolve_scenario_path
 
     cov = load_covariance(covariance_path(resolve_scenario_path("paper_calibrated")))
     assert cov.parameters == fresh.parameter_names and cov.scenario == "paper_calibrated"
@@ -103,8 +103,8 @@ def test_calibrate_cli_writes_the_covariance_beside_the_scenario(tmp_path, capsy
     import json
 
     from antenna_drake.cli import main
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.config.uncertainty import load_covariance
-    from antenna_drake.scenario import load_scenario
 
     out = tmp_path / "fit.yaml"
     assert main(["calibrate", "--scenario", "paper_calibrated", "--target-hz", "12.38,12.39,22.53",

@@ -22,7 +22,7 @@ def test_info_json_keys_and_values(capsys):
     assert len(d["home_leg_lengths_m"]) == 6
     assert d["sdf_path"].endswith("antenna_6ups.sdf")
     from antenna_drake import kinematics as kin
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     g = load_scenario("paper_k1").geometry()
     np.testing.assert_allclose(d["home_leg_lengths_m"], kin.leg_lengths(g, g.home_pose), rtol=1e-14)
@@ -71,7 +71,7 @@ def test_standalone_scenario_file_must_give_every_mechanism_field(tmp_path):
 @pytest.mark.slow
 def test_export_sdf_force_replaces_only_its_own_model(tmp_path):
     from antenna_drake.cli.export_sdf import SDF_MARKER
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.sdf_model import default_sdf_path, generate_sdf
 
     assert generate_sdf(load_scenario("paper_k2")).startswith(SDF_MARKER)  # how --force recognises its files

@@ -7,8 +7,8 @@ import pytest
 
 from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.scenario import PayloadParams, load_scenario
 from antenna_drake.drake_dynamics import DrakeInverseDynamics
-from antenna_drake.scenario import PayloadParams, load_scenario
 
 
 def _offset_payload_scenario():

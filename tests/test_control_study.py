@@ -15,6 +15,7 @@ import pytest
 
 from antenna_drake.config.controllers import CascadeControllerConfig
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
 from antenna_drake.control.simulate import scaled_model_scenario
@@ -30,7 +31,6 @@ from antenna_drake.loop_analysis.pointing_budget import (
     stiff_variant,
 )
 from antenna_drake.loop_analysis.runs import RunSpec, run_all
-from antenna_drake.scenario import load_scenario
 
 BOUND_DEG = 0.05  # the paper's +-0.05 deg (given)
 NODES = (0.0, 0.5, 1.0)

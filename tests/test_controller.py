@@ -6,9 +6,11 @@ from scipy.spatial.transform import Rotation
 
 from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
-from antenna_drake.control.controller import ControllerConfig, WorkspaceController, pose_error, rotation_vector
+from antenna_drake.config.controllers import WorkspaceControllerConfig as ControllerConfig
+from antenna_drake.control.controller import WorkspaceController
 from antenna_drake.control.diagram import bushing_deflections_from_state
 from antenna_drake.plant import build_plant
+from antenna_drake.rotations import pose_error, rotation_vector
 
 
 def test_rotation_vector_matches_scipy(rng):

@@ -12,11 +12,11 @@ from antenna_drake.config.controllers import (
     default_controller_config,
 )
 from antenna_drake.config.run import SimulationConfig, load_run_config
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.control.controllers import SampledController, make_context, register_controller
 from antenna_drake.control.estimation import PoseKinematics, leg_acceleration
 from antenna_drake.control.simulate import simulate_closed_loop
-from antenna_drake.scenario import load_scenario
 
 
 @dataclasses.dataclass

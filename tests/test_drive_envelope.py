@@ -6,10 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from antenna_drake.config.scenario import ActuatorParams
+from antenna_drake.config.scenario import ActuatorParams, load_scenario
 from antenna_drake.config.validation import ScenarioError
 from antenna_drake.drive_envelope import drive_envelope, peak_force_n, rated_force_n
-from antenna_drake.scenario import load_scenario
 
 TS = dict(drive_envelope="torque_speed", motor_peak_torque_n_m=150.0, motor_rated_torque_n_m=60.0,
           motor_corner_speed_rpm=600.0, motor_no_load_speed_rpm=900.0)

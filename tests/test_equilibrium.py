@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.config.scenario import ModelConfig, load_scenario
 from antenna_drake.kinematics import WorkspaceError, jacobian
 from antenna_drake.plant import build_plant
-from antenna_drake.scenario import ModelConfig, load_scenario
 
 
 def light_legs(s, mass_kg=1e-4):

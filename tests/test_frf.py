@@ -11,7 +11,7 @@ from antenna_drake import kinematics as kin
 from antenna_drake.analysis.frf import HarmonicModel, default_f_max_hz, harmonic_response, paper_grid_hz
 from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
 from antenna_drake.cli import main
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,7 @@ from hypothesis import strategies as st
 
 from antenna_drake import io
 from antenna_drake.cli import main
-from antenna_drake.scenario import scenario_dir
+from antenna_drake.config.scenario import scenario_dir
 
 EXAMPLES_COMMAND_LINE = 360
 EXAMPLES_SCENARIO = 200

@@ -10,7 +10,7 @@ def test_added_centred_load_raises_every_leg_by_its_weight_share():
     """H2's prediction: a load at C adds m g / (6 s_z) to each leg at the initial position (s_z: the legs' vertical
     direction cosine, from the geometry; the links do not enter)."""
     from antenna_drake import kinematics as kin
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     s = load_scenario("paper_calibrated")
     g = s.geometry()
@@ -25,7 +25,7 @@ def test_one_way_move_keeps_the_start_force_of_a_leg_that_unloads():
     """H3's structural prediction, checked on our model: in a one-way move some legs' maximum is the start force,
     in a +-20 deg sine swing none is."""
     from antenna_drake.closed_form import ClosedFormModel
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     s = load_scenario("paper_calibrated")
     start = ClosedFormModel(s).actuator_forces(s.home_pose, np.zeros(6), np.zeros(6))

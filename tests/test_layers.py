@@ -1,131 +1,274 @@
-"""Layers: computation modules load no matplotlib, general modules load no paper layer, old paths still work."""
+"""Layers: every module of the package has a layer and imports only from its own layer or below; old paths warn.
 
+An import is any ``import``/``from`` statement, at module top or inside a function (a lazy import is still a
+dependency), and any string constant that names a module of the package (what ``importlib.import_module`` or a
+deprecation shim loads). A call of ``import_module``/``__import__`` whose argument is not such a string is
+refused outside the two places that load by name on purpose (the command-line parser, the shim helper).
+"""
+
+import ast
+import re
 import subprocess
 import sys
+import warnings
+from pathlib import Path
 
 import pytest
 
-GENERAL = ["antenna_drake.motion", "antenna_drake.calibration", "antenna_drake.loads", "antenna_drake.analysis.modal",
-           "antenna_drake.analysis.frf", "antenna_drake.analysis.workspace", "antenna_drake.analysis.defaults",
-           "antenna_drake.closed_form", "antenna_drake.kinematics", "antenna_drake.scenario",
-           "antenna_drake.uncertainty.inputs", "antenna_drake.uncertainty.metrics", "antenna_drake.uncertainty.engine",
-           "antenna_drake.uncertainty.propagation", "antenna_drake.config.uncertainty"]
-COMPUTATION = GENERAL + ["antenna_drake.paper.tables", "antenna_drake.paper.forces", "antenna_drake.paper.calibration",
-                         "antenna_drake.paper.hypotheses", "antenna_drake.paper.predictions",
-                         "antenna_drake.paper.band_studies", "antenna_drake.workspace_maps"]
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "antenna_drake"
+
+# The layers from the bottom up (docs/architecture.md draws them). A module belongs to the first entry that names
+# it or a package holding it: an exact module name beats its package (``antenna_drake.control.plots`` is an old
+# path of a figure module, so it sits in the plots layer).
+LAYERS = [
+    ("foundation", ["antenna_drake", "antenna_drake.rotations", "antenna_drake.signals", "antenna_drake.deprecation",
+                    "antenna_drake.progress", "antenna_drake.pointing"]),
+    ("kinematics", ["antenna_drake.kinematics", "antenna_drake.io", "antenna_drake.output_folders"]),
+    ("config", ["antenna_drake.config", "antenna_drake.scenario", "antenna_drake.runs", "antenna_drake.scenarios"]),
+    ("models", ["antenna_drake.closed_form", "antenna_drake.loads", "antenna_drake.parameters", "antenna_drake.motion",
+                "antenna_drake.sdf_model", "antenna_drake.sdf", "antenna_drake.plant", "antenna_drake.drake_dynamics",
+                "antenna_drake.metadata"]),
+    ("analysis", ["antenna_drake.analysis", "antenna_drake.calibration"]),
+    ("control", ["antenna_drake.control", "antenna_drake.drive_envelope"]),
+    ("sweep", ["antenna_drake.sweep", "antenna_drake.workspace_maps"]),
+    ("loop_analysis", ["antenna_drake.loop_analysis", "antenna_drake.sizing"]),
+    ("uncertainty", ["antenna_drake.uncertainty"]),
+    ("plots", ["antenna_drake.plots", "antenna_drake.plots_kinematics", "antenna_drake.plots_dynamics",
+               "antenna_drake.control.plots"]),
+    ("paper", ["antenna_drake.paper", "antenna_drake.report", "antenna_drake.paper_values", "antenna_drake.reproduce",
+               "antenna_drake.analysis.tables"]),
+    ("cli", ["antenna_drake.cli"]),
+]
+RANK = {name: i for i, (name, _) in enumerate(LAYERS)}
+
+# Imports that break the layers today, each with what removes it. The test fails on any other break, and on an
+# entry here that no longer breaks anything (then delete it).
+KNOWN_BREAKS = {
+    # simulation code that draws: the figures move to the caller with the outputs layer
+    ("antenna_drake.control.results", "antenna_drake.plots.control"),
+}
+
+# Modules that load other modules by a name computed at run time (checked otherwise: COMMAND_MODULES are the
+# command modules; the shims' targets are string constants found here like any other).
+DYNAMIC_LOADERS = {"antenna_drake.cli", "antenna_drake.deprecation"}
+
+_MODULE_STRING = re.compile(r"^antenna_drake(\.\w+)+$")
 
 
-def _loaded_after_import(modules):
-    code = ("import sys\n" + "".join(f"import {m}\n" for m in modules) +
-            "print(','.join(sorted(k for k in sys.modules if k.startswith(('matplotlib', 'antenna_drake.paper')))))")
+def _modules() -> dict[str, Path]:
+    out = {}
+    for f in sorted(PACKAGE.rglob("*.py")):
+        parts = f.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = f
+    return out
+
+
+MODULES = _modules()
+
+
+def layer_of(module: str) -> str | None:
+    for name, members in LAYERS:
+        if module in members:
+            return name
+    best = None
+    for name, members in LAYERS:
+        for m in members:
+            if module.startswith(m + ".") and m != "antenna_drake" and (best is None or len(m) > len(best[1])):
+                best = (name, m)
+    return best[0] if best else None
+
+
+def _resolve(dotted: str) -> str | None:
+    """The package module that ``dotted`` (a module, or a name in one) lives in."""
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in MODULES:
+            return ".".join(parts[:k])
+    return None
+
+
+def imports_of(module: str) -> tuple[set[str], list[str]]:
+    """(package modules ``module`` imports, anywhere in it; dynamic loads that cannot be checked)."""
+    path = MODULES[module]
+    tree = ast.parse(path.read_text())
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    found, dynamic = [], []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([node.module] if node.module else []))
+            found += [f"{base}.{a.name}" if f"{base}.{a.name}" in MODULES else base for a in node.names]
+        elif isinstance(node, ast.Import):
+            found += [a.name for a in node.names]
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and _MODULE_STRING.match(node.value):
+            found.append(node.value)
+        elif isinstance(node, ast.Call):
+            fn = node.func
+            called = fn.attr if isinstance(fn, ast.Attribute) else fn.id if isinstance(fn, ast.Name) else ""
+            if called in ("import_module", "__import__") and not (
+                    node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)):
+                dynamic.append(f"{path.name}:{node.lineno}" if not path.is_relative_to(ROOT) else f"{path.relative_to(ROOT)}:{node.lineno}")
+    resolved = {r for f in found if f.startswith("antenna_drake") and (r := _resolve(f)) and r != module}
+    return resolved, dynamic
+
+
+def test_every_module_has_a_layer():
+    assert not [m for m in MODULES if layer_of(m) is None], "add these modules to LAYERS in tests/test_layers.py"
+
+
+def test_no_module_imports_a_layer_above_it():
+    breaks, dynamic = set(), []
+    for module in MODULES:
+        found, dyn = imports_of(module)
+        if module not in DYNAMIC_LOADERS:
+            dynamic += dyn
+        for target in found:
+            if RANK[layer_of(target)] > RANK[layer_of(module)]:
+                breaks.add((module, target))
+    assert not dynamic, f"imports by a computed name cannot be checked: {dynamic}"
+    new = {f"{a} ({layer_of(a)}) imports {b} ({layer_of(b)})" for a, b in breaks - KNOWN_BREAKS}
+    assert not new, sorted(new)
+    assert not KNOWN_BREAKS - breaks, f"fixed, remove from KNOWN_BREAKS: {sorted(KNOWN_BREAKS - breaks)}"
+
+
+def test_the_checker_finds_lazy_and_string_imports(tmp_path, monkeypatch):
+    """The walker sees an import inside a function, a relative import and an importlib string."""
+    f = tmp_path / "probe.py"
+    f.write_text("import importlib\n\ndef f():\n    from antenna_drake.paper import values\n"
+                 "    return importlib.import_module('antenna_drake.plots.control')\n"
+                 "from .common import emit\n\ndef g(name):\n    return importlib.import_module(name)\n")
+    monkeypatch.setitem(MODULES, "antenna_drake.cli.probe", f)
+    found, dynamic = imports_of("antenna_drake.cli.probe")
+    assert {"antenna_drake.paper.values", "antenna_drake.plots.control", "antenna_drake.cli.common"} <= found
+    assert len(dynamic) == 1 and dynamic[0].endswith(":9")
+
+
+def test_command_modules_are_command_modules():
+    import antenna_drake.cli as cli
+
+    for m in cli.COMMAND_MODULES:
+        assert f"antenna_drake.cli.{m}" in MODULES, m
+
+
+def _loaded_after(code: str, prefixes: tuple[str, ...]) -> set[str]:
+    code = ("import sys\n" + code + f"\nprint(','.join(sorted(k for k in sys.modules if k.startswith({prefixes!r}))))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return set(filter(None, r.stdout.strip().split(",")))
 
 
+COMPUTATION = [m for m in MODULES if RANK[layer_of(m)] < RANK["plots"] and m not in (
+    "antenna_drake.control.results",)]  # (the known break above: it draws when asked to)
+
+
 def test_computation_modules_import_no_matplotlib():
-    loaded = _loaded_after_import(COMPUTATION)
-    assert not {m for m in loaded if m.startswith("matplotlib")}
+    loaded = _loaded_after("".join(f"import {m}\n" for m in COMPUTATION if "." in m), ("matplotlib",))
+    assert not loaded
 
 
 def test_general_modules_import_no_paper_layer():
-    loaded = _loaded_after_import(GENERAL)
-    assert not {m for m in loaded if m.startswith("antenna_drake.paper")}
+    general = [m for m in MODULES if RANK[layer_of(m)] < RANK["paper"] and layer_of(m) != "plots"]
+    assert not _loaded_after("".join(f"import {m}\n" for m in general if "." in m), ("antenna_drake.paper",))
 
 
-@pytest.mark.parametrize("old,new,names", [
+def test_numpy_layers_load_no_drake_systems():
+    """Kinematics, the closed form and the scenario configuration are numpy-only."""
+    code = "import antenna_drake.kinematics, antenna_drake.closed_form, antenna_drake.config.scenario"
+    assert not _loaded_after(code, ("pydrake.systems", "matplotlib"))
+
+
+def test_a_command_imports_only_its_own_module():
+    """``antenna-drake simulate`` builds its parser without importing the other commands (sweep/ among them)."""
+    code = ("from antenna_drake.cli import make_parser, command_in\n"
+            "make_parser(command_in(['simulate', '--out', 'x'])).parse_args(['simulate', '--out', 'x'])")
+    loaded = _loaded_after(code, ("antenna_drake.cli.", "antenna_drake.sweep", "antenna_drake.paper"))
+    assert "antenna_drake.cli.simulate" in loaded
+    assert not {m for m in loaded if m.startswith(("antenna_drake.sweep", "antenna_drake.paper"))}, loaded
+    assert not loaded & {f"antenna_drake.cli.{m}" for m in ("sweep", "reproduce", "predict", "modal", "frf")}
+
+
+# Old import paths: (old module, new module, names). Each name is the same object, after a DeprecationWarning
+# that names the new path.
+OLD_PATHS = [
+    ("antenna_drake.scenario", "antenna_drake.config.scenario", ["load_scenario", "Scenario", "ScenarioError"]),
     ("antenna_drake.plots_kinematics", "antenna_drake.plots.kinematics", ["plot_motion_forms", "plot_workspace"]),
+    ("antenna_drake.plots_kinematics", "antenna_drake.analysis.workspace", ["workspace_grid"]),
     ("antenna_drake.plots_dynamics", "antenna_drake.plots.forces", ["plot_figures_7_8", "plot_leg_forces"]),
     ("antenna_drake.control.plots", "antenna_drake.plots.control", ["plot_tracking_error", "plot_actuator_forces"]),
-    ("antenna_drake.workspace_maps", "antenna_drake.plots.workspace_maps", ["plot_workspace_maps"]),
     ("antenna_drake.analysis.tables", "antenna_drake.plots.modal", ["plot_frf", "plot_mode_shapes"]),
     ("antenna_drake.analysis.tables", "antenna_drake.paper.tables", ["table3", "table4", "format_table3"]),
     ("antenna_drake.paper_values", "antenna_drake.paper.values", ["TABLE2_MAX_FORCE_N", "TABLE4", "HARMONIC_FORCE_N"]),
-    ("antenna_drake.calibration", "antenna_drake.paper.calibration", ["calibrate_paper", "calibrated_scenario_yaml"]),
-    ("antenna_drake.motion", "antenna_drake.paper.forces", ["table2_study"]),
     ("antenna_drake.reproduce", "antenna_drake.paper.reproduce", ["run", "STUDIES", "ReproduceOptions"]),
-])
-def test_old_import_paths_give_the_same_objects(old, new, names):
+    ("antenna_drake.reproduce", "antenna_drake.paper.studies", ["study_modal"]),
+    ("antenna_drake.control.controller", "antenna_drake.rotations", ["rotation_vector", "rpy_equivalent_error"]),
+]
+
+
+@pytest.mark.parametrize("old,new,names", OLD_PATHS)
+def test_old_import_paths_warn_naming_the_new_path(old, new, names):
     import importlib
 
     o, n = importlib.import_module(old), importlib.import_module(new)
     for name in names:
-        assert getattr(o, name) is getattr(n, name), name
+        with pytest.warns(DeprecationWarning, match=re.escape(f"{old}.{name} is deprecated; use {new}.{name}")):
+            obj = getattr(o, name)
+        assert obj is getattr(n, name), name
     with pytest.raises(AttributeError):
         _ = o.no_such_name
 
 
-def test_numpy_layers_load_no_drake_systems():
-    """Issue 11: kinematics, the closed form and the scenario configuration are numpy-only."""
-    code = ("import sys\nimport antenna_drake.kinematics, antenna_drake.closed_form, antenna_drake.scenario\n"
-            "print(','.join(sorted(k for k in sys.modules if k.startswith(('pydrake.systems', 'matplotlib')))))")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert r.stdout.strip() == ""
+def test_star_import_of_an_old_path_warns():
+    names: dict = {}
+    with pytest.warns(DeprecationWarning) as record:
+        exec("from antenna_drake.paper_values import *", names)
+    from antenna_drake.paper import values
+
+    assert names["TABLE4"] is values.TABLE4
+    assert {str(w.message).split(" ")[0] for w in record} == {f"antenna_drake.paper_values.{n}" for n in values.__all__}
 
 
-# Each package and the packages it must never import (directly or inside a function): the layer diagram of the
-# README from the bottom up. A lower layer importing an upper one would be a cycle in the making.
-FORBIDDEN_IMPORTS = {
-    "config": ("analysis", "control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "analysis": ("control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "control": ("loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "loop_analysis": ("uncertainty", "paper", "plots", "cli"),
-    "sweep": ("paper", "plots", "cli"),
-    "uncertainty": ("paper", "plots", "cli"),
-    "paper": ("cli",),
-    "plots": ("paper", "cli"),
-}
+def test_renamed_old_name_warns():
+    from antenna_drake.config.controllers import WorkspaceControllerConfig
+    from antenna_drake.control import controller
+
+    with pytest.warns(DeprecationWarning, match="use antenna_drake.config.controllers.WorkspaceControllerConfig"):
+        assert controller.ControllerConfig is WorkspaceControllerConfig
 
 
-# Old import paths kept for users' scripts: re-exports only (checked below), exempt from the layer rule.
-SHIMS = ("antenna_drake/analysis/tables.py", "antenna_drake/control/plots.py")
+@pytest.mark.parametrize("old,name", [("antenna_drake.calibration", "calibrate_paper"),
+                                      ("antenna_drake.motion", "table2_study"),
+                                      ("antenna_drake.workspace_maps", "plot_workspace_maps")])
+def test_names_that_pointed_up_a_layer_are_removed(old, name):
+    """A general module served a paper or figure name lazily (an import cycle): these old names are gone."""
+    import importlib
+
+    with pytest.raises(AttributeError):
+        getattr(importlib.import_module(old), name)
 
 
-def test_old_import_path_shims_only_re_export():
-    import ast
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    for shim in SHIMS:
-        body = ast.parse((root / shim).read_text()).body
-        kinds = {type(n).__name__ for n in body[1:]}  # after the docstring
-        assert kinds <= {"ImportFrom", "Import", "Assign"}, (shim, kinds)
-        assert all(n.targets[0].id == "__all__" for n in body[1:] if isinstance(n, ast.Assign)), shim
+def test_the_package_itself_uses_no_old_path():
+    """Importing every module warns nothing (an old path used inside the package would)."""
+    code = ("import warnings\nwarnings.filterwarnings('error', 'antenna_drake', DeprecationWarning)\n"
+            + "".join(f"import {m}\n" for m in MODULES if "." in m and layer_of(m) != "cli"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
 
 
-def _imported_antenna_modules(path):
-    import ast
+def test_deprecation_messages_start_with_the_package_name():
+    """pyproject's filterwarnings turns exactly these into errors in the test suite."""
+    from antenna_drake.deprecation import moved
 
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            if node.module == "antenna_drake":
-                yield from (f"antenna_drake.{a.name}" for a in node.names)
-            else:
-                yield node.module
-        elif isinstance(node, ast.Import):
-            yield from (a.name for a in node.names)
-
-
-@pytest.mark.parametrize("package", sorted(FORBIDDEN_IMPORTS))
-def test_no_package_imports_a_layer_above_it(package):
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1] / "antenna_drake" / package
-    bad = []
-    for f in sorted(root.rglob("*.py")):
-        if str(f.relative_to(root.parents[1])) in SHIMS:
-            continue
-        for mod in _imported_antenna_modules(f):
-            parts = mod.split(".")
-            if parts[0] == "antenna_drake" and len(parts) > 1 and parts[1] in FORBIDDEN_IMPORTS[package]:
-                bad.append(f"{f.relative_to(root.parents[1])} imports {mod}")
-    assert not bad, bad
+    getter = moved("antenna_drake.x", {"y": "antenna_drake.rotations.rotation_vector"})
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        getter("y")
+    assert str(w[0].message).startswith("antenna_drake.x.y is deprecated")
 
 
 def test_no_module_over_600_lines():
-    """Issue 11: one concept per module; none of the package's modules is longer than 600 lines."""
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1] / "antenna_drake"
-    long = {str(f.relative_to(root)): n for f in root.rglob("*.py") if (n := len(f.read_text().splitlines())) > 600}
+    """One concept per module; none of the package's modules is longer than 600 lines."""
+    long = {str(f.relative_to(PACKAGE)): n for f in PACKAGE.rglob("*.py") if (n := len(f.read_text().splitlines())) > 600}
     assert not long, long

@@ -7,7 +7,7 @@ import pytest
 
 from antenna_drake import kinematics as kin
 from antenna_drake import motion
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 def test_forces_counts_the_samples_beyond_the_force_limit(tmp_path, capsys):

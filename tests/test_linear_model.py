@@ -22,9 +22,9 @@ from antenna_drake import kinematics as kin
 from antenna_drake.analysis import frf
 from antenna_drake.analysis.modal import modal_analysis
 from antenna_drake.cli import main
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.loop_analysis import linear_model as lm
 from antenna_drake.loop_analysis import loop as lp
-from antenna_drake.scenario import load_scenario
 
 CASES = [("paper_k1", 0.0), ("paper_k1", 20.0), ("paper_k2", 0.0), ("paper_k2", 20.0)]
 

@@ -11,10 +11,10 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import LeafSystem
 
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.control.simulate import simulate_closed_loop
 from antenna_drake.loop_analysis import loop as L
-from antenna_drake.scenario import load_scenario
 
 R_CP = np.array([0.0, 0.0, 0.25])  # centre of pressure in P, m (the wind default)
 

@@ -9,8 +9,8 @@ import pytest
 from antenna_drake.analysis.modal import ModalAnalyser, modal_analysis, pose_from_angles
 from antenna_drake.analysis.reduced import reduced_model
 from antenna_drake.cli import main
+from antenna_drake.config.scenario import ModelConfig, load_scenario
 from antenna_drake.kinematics import WorkspaceError
-from antenna_drake.scenario import ModelConfig, load_scenario
 
 K1, K2 = 2.0e7, 3.0e7
 

@@ -9,11 +9,11 @@ import pytest
 from antenna_drake import kinematics as kin
 from antenna_drake.config.model_error import ModelErrorConfig
 from antenna_drake.config.run import SimulationConfig, load_run_config
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.control.model_error import controller_scenario, joint_offsets, sensor_errors, thermal_growth_m
 from antenna_drake.control.simulate import scaled_model_scenario, simulate_closed_loop
-from antenna_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

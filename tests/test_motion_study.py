@@ -8,10 +8,10 @@ import pytest
 from antenna_drake import kinematics as kin
 from antenna_drake.cli import main
 from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.kinematics import pose_rates_to_twist_and_acceleration
 from antenna_drake.motion import SwingProfile, force_study, with_load
 from antenna_drake.paper.forces import table2_study
-from antenna_drake.scenario import load_scenario
 
 
 def test_swing_twist_matches_finite_differences():

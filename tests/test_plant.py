@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from antenna_drake import kinematics as kin
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.plant import build_plant
-from antenna_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.control.simulate import simulate_closed_loop
-from antenna_drake.scenario import load_scenario
 
 AXIS = [0.3, -0.2, 1.0]  # a tilted dish axis in the platform frame (not a coordinate axis)
 

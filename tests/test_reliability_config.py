@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from antenna_drake.config import plausibility, yaml_io
+from antenna_drake.config.scenario import load_scenario, shipped_scenarios
 from antenna_drake.config.validation import ConfigError
-from antenna_drake.scenario import load_scenario, shipped_scenarios
 
 DATA = Path(__file__).resolve().parent / "data"
 

@@ -145,9 +145,9 @@ def _signal_inside(monkeypatch, module, name):
 
 
 @pytest.mark.parametrize("module, name, replaced", [
-    ("antenna_drake.scenario", "load_scenario", False),  # while the run is resolved
-    ("antenna_drake.control.health", "stop_on_signals", False),  # after the lock, before the handler of the run
-    ("antenna_drake.control.results", "write_results", False),  # while the results are written
+    ("antenna_drake.cli.simulate", "load_scenario", False),  # while the run is resolved
+    ("antenna_drake.cli.simulate", "stop_on_signals", False),  # after the lock, before the handler of the run
+    ("antenna_drake.cli.simulate", "write_results", False),  # while the results are written
     ("antenna_drake.output_folders", "_replace_dir", True),  # while the folder is put in place: held till done
 ])
 def test_sigterm_inside_each_step_is_one_line_and_exit_143(tmp_path, capsys, monkeypatch, module, name, replaced):

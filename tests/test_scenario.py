@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from antenna_drake import scenario as sc
-from antenna_drake.scenario import ScenarioError, load_scenario, scenario_from_yaml_string
+from antenna_drake.config import scenario as sc
+from antenna_drake.config.scenario import ScenarioError, load_scenario, scenario_from_yaml_string
 
 
 @pytest.mark.parametrize("name", sc.shipped_scenarios())

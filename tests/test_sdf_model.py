@@ -5,7 +5,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from antenna_drake import sdf_model
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 def test_committed_sdf_equals_regenerated(scenario_k1):
@@ -52,8 +52,8 @@ def test_default_sdf_parses_in_drake():
 def test_corrupt_sdf_gives_clear_error(tmp_path, scenario_k1):
     import dataclasses
 
+    from antenna_drake.config.scenario import ScenarioError
     from antenna_drake.plant import build_plant
-    from antenna_drake.scenario import ScenarioError
 
     bad = tmp_path / "bad.sdf"
     bad.write_text("<sdf version='1.9'><model name='x'><link name='platform'>")
@@ -70,8 +70,8 @@ def test_shipped_model_is_used_only_when_it_describes_the_scenario(scenario_k1, 
 
     import numpy as np
 
+    from antenna_drake.config.scenario import ScenarioError
     from antenna_drake.plant import build_plant
-    from antenna_drake.scenario import ScenarioError
     from antenna_drake.sdf_model import DEFAULT_SDF_URL, write_sdf
 
     assert scenario_k1.model.sdf_url == DEFAULT_SDF_URL
@@ -114,7 +114,7 @@ def test_model_found_after_non_editable_install(tmp_path):
                     "--target", str(target), str(repo)], check=True, capture_output=True)
     code = (
         "import antenna_drake, sys; from antenna_drake.sdf_model import default_sdf_path;"
-        "from antenna_drake.plant import build_plant; from antenna_drake.scenario import load_scenario;"
+        "from antenna_drake.plant import build_plant; from antenna_drake.config.scenario import load_scenario;"
         "p = default_sdf_path(); assert p.is_file(), p; assert 'site' in antenna_drake.__file__;"
         "ap = build_plant(load_scenario('paper_10t'), series_elastic=True);"
         "from antenna_drake.cli import make_parser; make_parser();"

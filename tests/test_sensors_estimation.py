@@ -8,11 +8,11 @@ from pydrake.systems.analysis import Simulator
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import EncoderConfig, SensorsConfig
 from antenna_drake.control.estimation import PoseKinematics, estimate_leg_lengths, leg_acceleration
 from antenna_drake.control.sensors import SensorSuite
 from antenna_drake.plant import build_plant
-from antenna_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,8 @@ import scipy.linalg
 
 from antenna_drake.analysis import equilibrium as eqm
 from antenna_drake.analysis.modal import modal_analysis
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.plant import build_plant, series_spring_stiffness
-from antenna_drake.scenario import load_scenario
 
 
 def _stiffness_and_mass(ap, X):

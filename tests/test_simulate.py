@@ -14,9 +14,9 @@ import pytest
 from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.config.controllers import WorkspaceControllerConfig
 from antenna_drake.config.run import load_run_config, shipped_run_names
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.control.health import SimulationHealthError
 from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop, simulate_run
-from antenna_drake.scenario import load_scenario
 
 PAPER_BOUND_DEG = 0.05  # the paper's +-0.05 deg (given)
 _cache: dict = {}

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.control.health import (
     HealthLimits,
     SimulationHealthError,
@@ -20,7 +21,6 @@ from antenna_drake.control.health import (
     StopRequest,
 )
 from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
-from antenna_drake.scenario import load_scenario
 
 REF_DURATION_S = 0.5
 

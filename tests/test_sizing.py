@@ -9,7 +9,7 @@ import pytest
 from antenna_drake import kinematics as kin
 from antenna_drake import sizing
 from antenna_drake.config.maneuver import Maneuver, get_maneuver
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,12 @@ import pytest
 from pydrake.systems.analysis import SimulatorConfig
 
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.control import stepping as st
 from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
 from antenna_drake.control.simulate import simulate_closed_loop
 from antenna_drake.loop_analysis import linear_model as lm
 from antenna_drake.plant import series_spring_stiffness
-from antenna_drake.scenario import load_scenario
 
 SCENARIOS = ["paper_k1", "paper_k2", "paper_calibrated", "paper_10t"]
 

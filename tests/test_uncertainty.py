@@ -150,8 +150,8 @@ def test_config_checks_name_the_entry(scenario_k1):
 def test_covariance_of_another_fit_is_refused(scenario_k1):
     """The calibrated scenario's covariance does not describe paper_k1 (no payload)."""
     from antenna_drake.calibration import covariance_path
+    from antenna_drake.config.scenario import resolve_scenario_path
     from antenna_drake.config.uncertainty import load_covariance
-    from antenna_drake.scenario import resolve_scenario_path
 
     cov = load_covariance(covariance_path(resolve_scenario_path("paper_calibrated")))
     with pytest.raises(InputError, match="belongs to a fit"):

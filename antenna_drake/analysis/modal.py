@@ -44,7 +44,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
-from antenna_drake.scenario import ScenarioError
+from antenna_drake.config.scenario import ScenarioError
 
 METHODS = ("linearize", "rigid_loop")
 # Lowest closure mode / highest mechanism mode required by the linearization path.
@@ -197,7 +197,7 @@ class ModalAnalyser:
 
     Examples
     --------
-    >>> from antenna_drake.scenario import load_scenario
+    >>> from antenna_drake.config.scenario import load_scenario
     >>> an = ModalAnalyser(load_scenario("paper_k1"))
     >>> r = an.analyse(an.home_pose, method="rigid_loop")
     >>> r.frequencies_hz.shape
@@ -433,7 +433,7 @@ def modal_analysis(scenario_or_analyser, X=None, leg_stiffness=None, method: str
     an = scenario_or_analyser
     if not isinstance(an, ModalAnalyser):
         if isinstance(an, str):
-            from antenna_drake.scenario import load_scenario
+            from antenna_drake.config.scenario import load_scenario
 
             an = load_scenario(an)
         an = ModalAnalyser(an)

@@ -32,7 +32,7 @@ import dataclasses
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.scenario import inertia_matrix
+from antenna_drake.config.scenario import inertia_matrix
 
 LUMPINGS = ("kinetic", "none")
 

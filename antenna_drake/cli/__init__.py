@@ -26,7 +26,14 @@ import argparse
 import importlib
 import sys
 
-# Module names (in this package) of the commands, in help order.
+# Standard library only up to here: main() installs the signal handlers before numpy, pydrake and the command
+# are imported (in _run), so an interruption during start-up is handled too.
+from antenna_drake import __version__
+from antenna_drake.cli.guard import Guard
+from antenna_drake.progress import add_progress_arguments
+
+# Module names (in this package) of the commands, in help order; the command's name is the module's with "-"
+# for "_". A new command is one module (NAME, HELP, add_arguments, run) and one entry here.
 COMMAND_MODULES = [
     "info",
     "reproduce",
@@ -44,8 +51,30 @@ COMMAND_MODULES = [
 ]
 
 
+def command_name(module: str) -> str:
+    """The command a module of :data:`COMMAND_MODULES` provides (``export_sdf`` -> ``export-sdf``)."""
+    return module.replace("_", "-")
+
+
+def _command_module(name: str):
+    """The module of command ``name`` (imported now: a command's module is imported only when it is needed)."""
+    return importlib.import_module(f"{__name__}.{name.replace('-', '_')}")
+
+
 def _load_commands():
-    return [importlib.import_module(f"antenna_drake.cli.{m}") for m in COMMAND_MODULES]
+    return [_command_module(m) for m in COMMAND_MODULES]
+
+
+def command_in(argv: list[str] | None) -> str | None:
+    """The command ``argv`` runs (its first word that is not an option), or None where the parser needs every
+    command: no command, an unknown one, or ``--help`` before it (the overview lists each command's help)."""
+    names = {command_name(m) for m in COMMAND_MODULES}
+    for word in sys.argv[1:] if argv is None else argv:
+        if word in ("-h", "--help") or word.startswith("--version"):
+            return None
+        if not word.startswith("-"):
+            return word if word in names else None
+    return None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -58,10 +87,9 @@ class _Parser(argparse.ArgumentParser):
 _DEBUG_HELP = "print the traceback of an unexpected internal error (normally one line)"
 
 
-def make_parser() -> argparse.ArgumentParser:
-    from antenna_drake import __version__
-    from antenna_drake.progress import add_progress_arguments
-
+def make_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser: every command's, or with ``command`` only that one's module imported (the
+    others are listed by name, so that ``antenna-drake simulate`` loads nothing of ``sweep``)."""
     parser = _Parser(
         prog="antenna-drake",
         description="Model, analyse and control a 6-UPS Stewart-platform antenna mount (Drake).",
@@ -70,7 +98,11 @@ def make_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for mod in _load_commands():
+    for m in COMMAND_MODULES:
+        if command is not None and command_name(m) != command:
+            sub.add_parser(command_name(m))
+            continue
+        mod = _command_module(m)
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
         mod.add_arguments(p)
         if "--no-progress" not in p._option_string_actions:  # every command takes --progress/--no-progress
@@ -88,8 +120,6 @@ def main(argv: list[str] | None = None) -> int:
     process's entry point (``sys.argv``); the signal handlers are installed
     before anything else is imported.
     """
-    from antenna_drake.cli.guard import Guard
-
     guard = Guard(list(sys.argv[1:] if argv is None else argv), entry_point=argv is None)
     guard.install()
     try:
@@ -133,6 +163,7 @@ def _exit_after_signal(code: int) -> None:
 
 
 def _run(argv: list[str] | None, guard) -> int:
+    # imported here, after the signal handlers (main): cli.common loads numpy
     from antenna_drake.cli.common import emit
     from antenna_drake.cli.outputs import release_output_claims
     from antenna_drake.signals import signals_held
@@ -141,7 +172,7 @@ def _run(argv: list[str] | None, guard) -> int:
         from antenna_drake.cli.common import UsageError
 
         raise UsageError("standard output is closed; give the command somewhere to write (e.g. >/dev/null)")
-    args = make_parser().parse_args(argv)
+    args = make_parser(command_in(argv)).parse_args(argv)
     guard.command = args.command
     guard.debug = guard.debug or bool(getattr(args, "debug", False))
     ok = False

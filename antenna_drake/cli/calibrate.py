@@ -7,6 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.calibration import (
+    calibrate,
+    covariance_path,
+    covariance_record,
+    default_frequency_model,
+    known_parameters,
+)
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -15,6 +22,9 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.config.scenario import scenario_to_yaml
+from antenna_drake.config.uncertainty import covariance_to_yaml
+from antenna_drake.io import atomic_write_text
 
 NAME = "calibrate"
 HELP = "fit scenario parameters (payload, stiffness, geometry) to measured natural frequencies by least squares"
@@ -58,8 +68,6 @@ def parse_targets(text: str) -> list[float]:
 
 
 def parse_params(items: list[str]) -> dict[str, tuple[float, float]]:
-    from antenna_drake.calibration import known_parameters
-
     if not items:
         raise UsageError("--param: give at least one NAME=LO:HI (known: " + ", ".join(known_parameters()) + ")")
     out = {}
@@ -86,7 +94,6 @@ def _check_outputs(args) -> None:
     A folder, FIFO, device or symbolic link is never replaced; with --force only a scenario or covariance
     file this command wrote (recognised by its first line) is.
     """
-    from antenna_drake.calibration import covariance_path
     from antenna_drake.cli.outputs import claim_output_file
 
     if not args.out:
@@ -101,10 +108,6 @@ def _write_outputs(args, res, scenario, targets, params) -> str | None:
     """Write the scenario and its covariance (atomically); return the covariance path (None without full rank)."""
     import dataclasses
 
-    from antenna_drake.calibration import covariance_path, covariance_record
-    from antenna_drake.config.uncertainty import covariance_to_yaml
-    from antenna_drake.io import atomic_write_text
-    from antenna_drake.scenario import scenario_to_yaml
 
     out = Path(args.out)
     name = out.name[:-len(out.suffix)] if out.suffix in (".yaml", ".yml") else out.name
@@ -127,8 +130,6 @@ def _write_outputs(args, res, scenario, targets, params) -> str | None:
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.calibration import calibrate, default_frequency_model
-
     if args.paper:
         from antenna_drake.paper.calibration import PAPER_CALIBRATION_PARAMETERS
 

@@ -7,7 +7,13 @@ import dataclasses
 import math
 import sys
 
-from antenna_drake.io import to_json
+from antenna_drake.calibration import CalibrationError
+from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
+from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.validation import ConfigError
+from antenna_drake.io import OutputExistsError, OutputWriteError, to_json
+from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
 
 
 class UsageError(ValueError):
@@ -16,10 +22,6 @@ class UsageError(ValueError):
 
 def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
-    from antenna_drake.calibration import CalibrationError
-    from antenna_drake.config.validation import ConfigError
-    from antenna_drake.io import OutputExistsError, OutputWriteError
-    from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
 
     # OutputWriteError: --out could not be written after all (a full disk); like write_output_file's UsageError.
     return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError)
@@ -117,8 +119,6 @@ def check_scenario_overrides(overrides) -> None:
 
 def load_scenario_arg(args):
     """The scenario of ``--scenario`` with the ``--set`` overrides applied (validated, plausible)."""
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.scenario import load_scenario
 
     overrides = getattr(args, "overrides", ())
     check_scenario_overrides(overrides)
@@ -130,8 +130,6 @@ def load_scenario_arg(args):
 def controller_config_for(name: str | None, scenario):
     """The controller a loop analysis uses: the scenario's controller section when --controller is left out or
     names that controller (its settings kept, as simulate does), else ``name``'s defaults (cascade without either)."""
-    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
-
     own = getattr(scenario, "controller", None)
     if own is not None and (name is None or controller_name_of(own) == name):
         return own

@@ -8,6 +8,7 @@ replaced.
 
 from __future__ import annotations
 
+from antenna_drake import sdf_model
 from antenna_drake.cli.common import (
     CommandResult,
     add_json_argument,
@@ -32,11 +33,9 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.sdf_model import generate_sdf
-
     out = claim_output_file(args.out, force=args.force, suffixes=None, marker=SDF_MARKER)
     scenario = load_scenario_arg(args)
-    text = generate_sdf(scenario)
+    text = sdf_model.generate_sdf(scenario)
     write_output_file(out, text)
     return CommandResult({"sdf_path": str(out), "scenario": scenario.name, "bytes": len(text)},
                          f"wrote {out} ({len(text)} bytes) for scenario {scenario.name}")

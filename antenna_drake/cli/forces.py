@@ -8,6 +8,8 @@ beyond a limit; ``--out FILE.csv`` writes the samples with a ``within_limits`` c
 
 from __future__ import annotations
 
+from antenna_drake import kinematics as kin
+from antenna_drake import motion
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -17,6 +19,9 @@ from antenna_drake.cli.common import (
     load_scenario_arg,
 )
 from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, csv_text, write_output_file
+from antenna_drake.loads import DEFAULT_BLOCK_SIZE_M
+from antenna_drake.paper.forces import paper_row
+from antenna_drake.paper.tables import format_table2
 
 #: How every --out table of this command starts (recognises the files --force may replace).
 TABLE_MARKER = "time_s,leg1_force_n,"
@@ -27,8 +32,6 @@ HELP = ("actuator forces of the six legs over a sinusoidal roll or pitch swing (
 
 
 def add_arguments(parser):
-    from antenna_drake import motion
-
     add_scenario_argument(parser)
     parser.add_argument("--motion", choices=sorted(motion.AXES), default="roll",
                         help="swing about roll or pitch from the initial position (default roll)")
@@ -66,8 +69,6 @@ def add_arguments(parser):
 
 
 def _parse_size(text):
-    from antenna_drake.loads import DEFAULT_BLOCK_SIZE_M
-
     if text is None:
         return DEFAULT_BLOCK_SIZE_M
     try:
@@ -80,10 +81,6 @@ def _parse_size(text):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake import motion
-    from antenna_drake.paper.forces import paper_row
-    from antenna_drake.paper.tables import format_table2
-
     if not 2 <= args.samples <= 1_000_000:
         raise UsageError(f"--samples = {args.samples} is outside the allowed range [2, 1000000]")
     if args.added_load_kg is None and (args.load_com_height_m is not None or args.load_size_m is not None):
@@ -139,8 +136,6 @@ def run(args) -> CommandResult:
 def _limits(scenario, result):
     """(leg speeds (N, 6) m/s, within_limits (N,), JSON keys) of a force study against the scenario's limits."""
     import numpy as np
-
-    from antenna_drake import kinematics as kin
 
     speed = kin.leg_rates(scenario.geometry(), result.X, result.V).length_rates
     L = kin.leg_lengths(scenario.geometry(), result.X)

@@ -19,6 +19,8 @@ import sys
 
 import numpy as np
 
+from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
+from antenna_drake.analysis.frf import default_f_max_hz, harmonic_response
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -53,8 +55,6 @@ def _num_frequencies(text: str) -> int:
 
 
 def add_arguments(parser):
-    from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
-
     add_scenario_argument(parser)
     parser.add_argument("--direction", choices=("x", "y", "z"), required=True, help="force direction (world axis)")
     parser.add_argument("--amplitude-n", type=finite_float("--amplitude-n", 0.0, MAX_AMPLITUDE_N, lo_open=True),
@@ -80,8 +80,6 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.analysis.frf import default_f_max_hz, harmonic_response
-
     if args.f_max_hz is not None and not args.f_min_hz < args.f_max_hz:
         raise UsageError(f"--f-min-hz {args.f_min_hz:g} must be < --f-max-hz {args.f_max_hz:g} "
                          f"(the frequency range must be non-empty)")

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from antenna_drake import kinematics as kin
 from antenna_drake.cli.common import CommandResult, add_json_argument, add_scenario_argument, load_scenario_arg
+from antenna_drake.plant import build_plant
+from antenna_drake.sdf_model import default_sdf_path
 
 NAME = "info"
 HELP = "print the model summary: bodies, joints, degrees of freedom, leg lengths, stroke, reachable roll/pitch"
@@ -16,10 +19,6 @@ def add_arguments(parser):
 
 
 def model_info(scenario) -> dict:
-    from antenna_drake import kinematics as kin
-    from antenna_drake.plant import build_plant
-    from antenna_drake.sdf_model import default_sdf_path
-
     ap = build_plant(scenario)
     g = ap.geometry
     summary = ap.summary()

@@ -8,7 +8,11 @@ output path are checked.
 
 from __future__ import annotations
 
+from antenna_drake import kinematics as kin
 from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument, add_scenario_argument, finite_float
+from antenna_drake.config.controllers import controller_name_of, controller_names
+from antenna_drake.loop_analysis import linear_model as lm
+from antenna_drake.loop_analysis.linear_model import FORMATS, load
 
 NAME = "linearize"
 HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with --closed-loop, of the sampled loop at "
@@ -16,9 +20,6 @@ HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with -
 
 
 def add_arguments(parser):
-    from antenna_drake.config.controllers import controller_names
-    from antenna_drake.loop_analysis.linear_model import FORMATS
-
     add_scenario_argument(parser)
     for a in ("roll", "pitch", "yaw"):
         parser.add_argument(f"--{a}-deg", type=finite_float(f"--{a}-deg", -90.0, 90.0), default=0.0,
@@ -40,8 +41,6 @@ def add_arguments(parser):
 
 def _check_replaceable(path) -> None:
     """An existing --out must be a model this command wrote (its description says so)."""
-    from antenna_drake.loop_analysis.linear_model import load
-
     try:
         desc = str(load(path).get("description", ""))
     except Exception:  # noqa: BLE001 - any unreadable file is not ours
@@ -54,11 +53,8 @@ def _check_replaceable(path) -> None:
 def run(args) -> CommandResult:
     import numpy as np
 
-    from antenna_drake import kinematics as kin
     from antenna_drake.cli.common import controller_config_for, load_scenario_arg
     from antenna_drake.cli.outputs import claim_output_file
-    from antenna_drake.config.controllers import controller_name_of
-    from antenna_drake.loop_analysis import linear_model as lm
 
     out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
     if out.exists():

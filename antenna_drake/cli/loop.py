@@ -15,6 +15,9 @@ from antenna_drake.cli.common import (
     whole_number,
 )
 from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, write_output_file
+from antenna_drake.config.controllers import controller_name_of, controller_names
+from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
+from antenna_drake.progress import progress_enabled, stages
 
 NAME = "loop"
 HELP = ("closed-loop linear analysis of the sampled controller on the series-elastic plant: stability, gain and "
@@ -25,8 +28,6 @@ TABLE_MARKER = "# antenna-drake loop "
 
 
 def add_arguments(parser):
-    from antenna_drake.config.controllers import controller_names
-
     add_scenario_argument(parser)
     parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
                         help="controller (default: the scenario's controller section, else cascade): "
@@ -45,9 +46,6 @@ def add_arguments(parser):
 
 def run(args) -> CommandResult:
     from antenna_drake.cli.common import controller_config_for, load_scenario_arg
-    from antenna_drake.config.controllers import controller_name_of
-    from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
-    from antenna_drake.progress import progress_enabled, stages
 
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)

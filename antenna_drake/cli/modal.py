@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from antenna_drake.analysis.defaults import MODAL_DAMPING_RATIO
+from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -26,6 +28,8 @@ from antenna_drake.cli.outputs import (
     strict_json,
     write_output_file,
 )
+from antenna_drake.config.plausibility import MIN_STIFFNESS_N_PER_M
+from antenna_drake.config.scenario import MAX_STIFFNESS_N_PER_M
 
 NAME = "modal"
 HELP = "modal analysis at a pose: natural frequencies, damping ratios, mode shapes and labels"
@@ -36,8 +40,6 @@ TABLE_MARKER = ",".join(TABLE_COLUMNS[:4])
 
 def add_pose_arguments(parser) -> None:
     """--roll-deg, --pitch-deg, --leg-stiffness, --method (shared with ``frf``)."""
-    from antenna_drake.config.plausibility import MIN_STIFFNESS_N_PER_M
-    from antenna_drake.config.scenario import MAX_STIFFNESS_N_PER_M
 
     parser.add_argument("--roll-deg", type=finite_float("--roll-deg", -90.0, 90.0, lo_open=True, hi_open=True),
                         default=0.0, help="platform roll from the initial position, deg, in (-90, 90) (default 0)")
@@ -68,8 +70,6 @@ def modal_table_rows(result) -> list[list]:
 
 def analyse_from_args(args):
     """(analyser, ModalResult) for the parsed pose options; bad poses raise WorkspaceError."""
-    from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
-
     scenario = load_scenario_arg(args)
     an = ModalAnalyser(scenario)
     X = pose_from_angles(an, args.roll_deg, args.pitch_deg)
@@ -84,8 +84,6 @@ def analyse_from_args(args):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.analysis.defaults import MODAL_DAMPING_RATIO
-
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
     an, r = analyse_from_args(args)

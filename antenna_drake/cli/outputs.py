@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake.cli.common import UsageError
+from antenna_drake.io import atomic_write_text, finite_data
 
 
 def add_output_file_arguments(parser, metavar: str, help_text: str) -> None:
@@ -149,8 +150,6 @@ def release_output_claims(failed: bool) -> None:
 
 def write_output_file(path: Path, text: str) -> Path:
     """Write ``text`` atomically (temporary file beside it, then rename); OSError becomes a UsageError."""
-    from antenna_drake.io import atomic_write_text
-
     try:
         return atomic_write_text(path, text)
     except OSError as e:
@@ -181,8 +180,6 @@ def strict_json(data: dict, reasons: dict[str, str] | None = None) -> dict:
     >>> strict_json({"a": float("nan"), "b": [1.0, float("inf")], "c": None}, {"a": "no grid point"})
     {'a': None, 'b': [1.0, None], 'c': None, 'null_reasons': {'a': 'no grid point', 'b[1]': 'not a finite number (inf)'}}
     """
-    from antenna_drake.io import finite_data
-
     out, found = finite_data(dict(data), reasons)
     assert isinstance(out, dict)
     out["null_reasons"] = found

@@ -12,6 +12,11 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.uncertainty import load_uncertainty
+from antenna_drake.paper.predictions import default_uncertainty_path, predict
+from antenna_drake.progress import progress_enabled
+from antenna_drake.uncertainty.model_error import bias_per_term, range_edges
 
 NAME = "predict"
 HELP = ("predict the paper's Table 2, 3 or 4 (or the reachable workspace, the closed loop) with uncertainty bands "
@@ -79,19 +84,12 @@ def _fmt(x) -> str:
 
 def _model_error_bias(args) -> dict:
     """The steady bias of each model-error term alone at the edge of its range (control study)."""
-    from antenna_drake.config.uncertainty import load_uncertainty
-    from antenna_drake.paper.predictions import default_uncertainty_path
-    from antenna_drake.scenario import load_scenario
-    from antenna_drake.uncertainty.model_error import bias_per_term, range_edges
 
     edges = range_edges(load_uncertainty(args.uncertainty or default_uncertainty_path()))
     return bias_per_term(load_scenario(args.scenario, args.overrides), edges)
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.paper.predictions import predict
-    from antenna_drake.progress import progress_enabled
-
     if args.scheduler is not None and not args.scheduler.strip():
         raise UsageError("--scheduler: give a scheduler address such as tcp://HOST:8786")
     if args.samples is not None and args.method == "linearized":

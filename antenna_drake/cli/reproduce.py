@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument
+from antenna_drake.paper import reproduce
+from antenna_drake.progress import progress_enabled
 
 NAME = "reproduce"
 HELP = "run every study on the paper scenarios and write tables, figures and report.md into --out"
@@ -23,9 +25,6 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.paper import reproduce
-    from antenna_drake.progress import progress_enabled
-
     every = [*reproduce.STUDIES, *reproduce.OPTIONAL_STUDIES]
     unknown = [n for n in args.only if n not in every]
     if unknown:

@@ -46,6 +46,25 @@ from antenna_drake.cli.common import (
     finite_float,
 )
 from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
+from antenna_drake.config.controllers import controller_name_of, controller_names, default_controller_config
+from antenna_drake.config.maneuver import MANEUVERS
+from antenna_drake.config.model_error import FIELDS
+from antenna_drake.config.plausibility import check_run, check_scenario
+from antenna_drake.config.run import (
+    RunConfig,
+    apply_run_override,
+    check_exact_state_controller,
+    load_run_config,
+    run_to_yaml,
+    shipped_run_names,
+)
+from antenna_drake.config.scenario import LEG_MODELS, load_scenario, resolve_scenario_path, scenario_dir
+from antenna_drake.config.wind import WindConfig
+from antenna_drake.control.health import SimulationHealthError, SimulationInterrupted, StopRequest, stop_on_signals
+from antenna_drake.control.results import write_animation_html, write_results
+from antenna_drake.control.simulate import simulate_run
+from antenna_drake.control.trajectory import check_maneuver_in_workspace, get_maneuver
+from antenna_drake.io import check_output_dir, dir_has_content, free_sibling, staged_output_dir
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
@@ -58,8 +77,6 @@ HELP = ("run a closed loop (series-elastic legs, sensors, the cascade controller
 
 def _run_keys() -> set[str]:
     """RunConfig fields that --set addresses (everything else goes to the scenario)."""
-    from antenna_drake.config.run import RunConfig
-
     return {f.name for f in dataclasses.fields(RunConfig)}
 
 
@@ -90,15 +107,11 @@ _FLAG_FIELDS = {
 
 
 def _model_error_fields() -> tuple[str, ...]:
-    from antenna_drake.config.model_error import FIELDS
-
     return FIELDS
 
 
 def _apply_model_error_flags(run, args):
     """``run`` with each ``--model-error KEY=VALUE`` applied (a --set of the same field beside it exits 2)."""
-    from antenna_drake.config.run import apply_run_override
-
     given = args.model_error or []
     seen: dict[str, str] = {}
     for item in given:
@@ -133,12 +146,7 @@ def _check_set_against_flags(args, item: str) -> None:
 
 
 def add_arguments(parser):
-    from antenna_drake.config.controllers import controller_names
-    from antenna_drake.config.maneuver import MANEUVERS
-    from antenna_drake.config.scenario import LEG_MODELS
-
     add_scenario_argument(parser)
-    from antenna_drake.config.run import shipped_run_names
 
     parser.add_argument("--config", default=None, metavar="RUN.yaml",
                         help="a run file (scenario, maneuver, controller, wind, sensors, simulator_config, health) "
@@ -229,9 +237,6 @@ def _seed(option: str):
 
 def resolve_run(args):
     """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
-    from antenna_drake.config.controllers import controller_name_of, default_controller_config
-    from antenna_drake.config.run import RunConfig, apply_run_override, check_exact_state_controller, load_run_config
-    from antenna_drake.config.wind import WindConfig
 
     run = load_run_config(args.config) if args.config else RunConfig()
     if args.scenario is not None:
@@ -310,8 +315,6 @@ def resolve_run(args):
                              "--wind-speed-m-s), or use --sensor-seed for the sensor noise")
         run.wind = dataclasses.replace(run.wind, seed=args.seed)
     run.validate()
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.scenario import load_scenario
 
     check_scenario_overrides(run.scenario_overrides)
     scenario = load_scenario(run.scenario, run.scenario_overrides)
@@ -326,8 +329,6 @@ def resolve_run(args):
 
 def _absolute_scenario_path(name_or_path: str) -> str:
     """A shipped scenario's name unchanged; a scenario file as an absolute path (metadata.json's run YAML)."""
-    from antenna_drake.config.scenario import resolve_scenario_path, scenario_dir
-
     path = resolve_scenario_path(name_or_path)
     if path.stem == name_or_path and path.parent == scenario_dir():
         return name_or_path
@@ -335,15 +336,7 @@ def _absolute_scenario_path(name_or_path: str) -> str:
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.io import check_output_dir, dir_has_content, free_sibling, staged_output_dir
-
     check_output_dir(args.out, args.force)  # before loading anything (again under its lock below)
-    from antenna_drake.config.plausibility import check_run
-    from antenna_drake.config.run import run_to_yaml
-    from antenna_drake.control.health import SimulationHealthError, SimulationInterrupted, StopRequest, stop_on_signals
-    from antenna_drake.control.results import write_animation_html, write_results
-    from antenna_drake.control.simulate import simulate_run
-    from antenna_drake.control.trajectory import check_maneuver_in_workspace, get_maneuver
 
     cfg, scenario = resolve_run(args)
     maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)

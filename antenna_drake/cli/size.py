@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from antenna_drake import sizing
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -26,6 +27,17 @@ from antenna_drake.cli.common import (
     finite_float,
     whole_number,
 )
+from antenna_drake.config.controllers import default_controller_config
+from antenna_drake.config.maneuver import MANEUVERS, get_maneuver
+from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.run import RunConfig, load_run_config, shipped_run_names
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.control.health import SimulationHealthError
+from antenna_drake.control.simulate import simulate_run
+from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
+from antenna_drake.plots.common import save_png
+from antenna_drake.plots.sizing import plot_sizing
+from antenna_drake.sizing import size_logs, sizing_table, ten_tonne_reading
 
 NAME = "size"
 HELP = ("actuators against their limits: per leg peak and RMS force, tension, speed, stroke, power, motor torque "
@@ -33,9 +45,6 @@ HELP = ("actuators against their limits: per leg peak and RMS force, tension, sp
 
 
 def add_arguments(parser):
-    from antenna_drake.config.maneuver import MANEUVERS
-    from antenna_drake.config.run import shipped_run_names
-
     add_scenario_argument(parser)
     parser.add_argument("--maneuver", default=None, choices=list(MANEUVERS),
                         help="maneuver sized (default: the run file's, else paper)")
@@ -84,11 +93,6 @@ def _check_args(args) -> None:
 def _resolve_run(args):
     """(RunConfig, scenario as loaded, maneuver) of --config / --scenario / --maneuver."""
     from antenna_drake.cli.common import check_scenario_overrides
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.config.run import RunConfig, load_run_config
-    from antenna_drake.scenario import load_scenario
 
     run = load_run_config(args.config) if args.config else RunConfig()
     if args.scenario is not None:
@@ -106,10 +110,6 @@ def _resolve_run(args):
 
 
 def _closed_loop(run, scenario, maneuver, load):
-    from antenna_drake.control.health import SimulationHealthError
-    from antenna_drake.control.simulate import simulate_run
-    from antenna_drake.sizing import size_logs
-
     try:
         result = simulate_run(run, scenario, maneuver)
         note = ""
@@ -121,8 +121,6 @@ def _closed_loop(run, scenario, maneuver, load):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake import sizing
-
     _check_args(args)
     if args.out is not None:
         from antenna_drake.io import check_output_dir
@@ -160,8 +158,6 @@ def run(args) -> CommandResult:
 
 
 def _data(results, load) -> dict:
-    from antenna_drake.sizing import ten_tonne_reading
-
     by = {r.source: r.to_dict() for r in results}
     return {**load.to_dict(), "ten_tonne_reading": ten_tonne_reading(load),
             "closed_form": by.get("closed_form"), "closed_loop": by.get("closed_loop"),
@@ -171,10 +167,6 @@ def _data(results, load) -> dict:
 
 def _write(args, results, data) -> dict:
     from antenna_drake.cli.outputs import csv_text
-    from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
-    from antenna_drake.plots.common import save_png
-    from antenna_drake.plots.sizing import plot_sizing
-    from antenna_drake.sizing import sizing_table
 
     cols, rows = sizing_table(results)
     with staged_output_dir(args.out, args.force, command="size") as stage:

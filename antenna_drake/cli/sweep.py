@@ -6,6 +6,8 @@ import argparse
 import signal
 import sys
 
+from antenna_drake import sweep as sw
+from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -14,7 +16,10 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.parameters import help_table
 from antenna_drake.progress import add_progress_arguments, progress_enabled
+from antenna_drake.sweep import METRICS
+from antenna_drake.sweep.dask_client import quiet_distributed
 
 NAME = "sweep"
 HELP = ("sweep pose / stiffness / payload / geometry parameters (grid or seeded random) and write "
@@ -60,8 +65,6 @@ def _epilog() -> str:
     import re
     import textwrap
 
-    from antenna_drake.parameters import help_table
-    from antenna_drake.sweep import METRICS
 
     def first_line(cls) -> str:
         line = (cls.__doc__ or "").strip().splitlines()[0]
@@ -77,9 +80,6 @@ def _epilog() -> str:
 
 
 def add_arguments(parser):
-    from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
-    from antenna_drake.sweep import METRICS
-
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = _epilog()
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
@@ -196,8 +196,6 @@ def run(args) -> CommandResult:
 
 
 def _run(args) -> CommandResult:
-    from antenna_drake import sweep as sw
-
     try:
         spec = sw.make_spec(args.grid, args.random, args.samples, args.seed)
         names = list(sw.CLI_DEFAULT_METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
@@ -219,8 +217,6 @@ def _run(args) -> CommandResult:
         _check_maps_folder(args.maps)
     scenario = load_scenario_arg(args)
     import contextlib
-
-    from antenna_drake.sweep.dask_client import quiet_distributed
 
     try:
         with quiet_distributed(restore=False) if args.scheduler is not None else contextlib.nullcontext():

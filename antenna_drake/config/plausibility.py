@@ -19,7 +19,7 @@ status 2 before any work.
 
 Examples
 --------
->>> from antenna_drake.scenario import load_scenario
+>>> from antenna_drake.config.scenario import load_scenario
 >>> check_scenario(load_scenario("paper_k1"))  # the shipped scenarios are plausible
 >>> import dataclasses
 >>> s = load_scenario("paper_k1")

@@ -33,7 +33,12 @@ import numpy as np
 from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
 from antenna_drake.config.antenna import AntennaConfig
-from antenna_drake.config.controllers import ControllerConfigUnion
+from antenna_drake.config.controllers import (
+    DEFAULT_CONTROLLER,
+    ControllerConfigUnion,
+    controller_config_class_by_tag,
+    default_controller_config,
+)
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
     MAX_BODY_MASS_KG,
@@ -317,8 +322,7 @@ def resolve_scenario_path(name_or_path: str) -> Path:
         f"nor an existing YAML file")
 
 
-_TAGS = {"controller": lambda tag: __import__(
-    "antenna_drake.config.controllers", fromlist=["x"]).controller_config_class_by_tag(tag)}
+_TAGS = {"controller": controller_config_class_by_tag}
 
 
 def _checked_data(text: str, source: str) -> dict:
@@ -378,8 +382,6 @@ def _load_file(name_or_path: str, seen: tuple) -> Scenario:
 
 def _override_controller(scenario: Scenario, item: str) -> Scenario:
     """``--set controller.KEY=VALUE``: a field of the scenario's controller, or of the default (cascade) one."""
-    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, default_controller_config
-
     ctrl = scenario.controller if scenario.controller is not None else default_controller_config(DEFAULT_CONTROLLER)
     try:
         parts, value = yaml_io.split_override(item)

@@ -31,13 +31,15 @@ from pydrake.systems.framework import LeafSystem
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.controllers import WorkspaceControllerConfig
-
-# The rotation helpers live in antenna_drake.rotations (re-exported here: the first round's import path).
-from antenna_drake.rotations import pose_error, rotation_vector, rpy_equivalent_error  # noqa: F401
+from antenna_drake.deprecation import moved, same_names
+from antenna_drake.rotations import pose_error
 from antenna_drake.rotations import pose_error_one as _pose_error_one
 
-#: The Fig. 11 controller's configuration (the name the first round used).
-ControllerConfig = WorkspaceControllerConfig
+# Old names of the first round: the rotation helpers live in antenna_drake.rotations, the configuration is
+# antenna_drake.config.controllers.WorkspaceControllerConfig.
+__getattr__ = moved(__name__, {
+    **same_names("antenna_drake.rotations", ["rotation_vector", "rpy_equivalent_error"]),
+    "ControllerConfig": "antenna_drake.config.controllers.WorkspaceControllerConfig"})
 
 
 class WorkspaceController(LeafSystem):
@@ -48,7 +50,7 @@ class WorkspaceController(LeafSystem):
     model : object with ``task_space_terms(X, V) -> (M, h)`` and ``geometry``
         (normally :class:`antenna_drake.closed_form.ClosedFormModel`); may
         deliberately differ from the simulated plant (model error studies).
-    config : ControllerConfig
+    config : WorkspaceControllerConfig
     force_limit_n : actuator force limit, N (``scenario.legs.force_limit_n``).
     initial_state : optional (X_0, V_0) to set the held command at t = 0 without
         waiting for the first update (the initialization event does the same).
@@ -70,7 +72,7 @@ class WorkspaceController(LeafSystem):
     saturated : 1, 1.0 when any leg was clipped at the last update, else 0.0
     """
 
-    def __init__(self, model, config: ControllerConfig, force_limit_n: float):
+    def __init__(self, model, config: WorkspaceControllerConfig, force_limit_n: float):
         super().__init__()
         config.validate()
         if not (math.isfinite(force_limit_n) and force_limit_n > 0):
@@ -109,7 +111,7 @@ class WorkspaceController(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
     @property
-    def config(self) -> ControllerConfig:
+    def config(self) -> WorkspaceControllerConfig:
         return self._config
 
     def compute(self, X_d, V_d, Vdot_d, X, V, wrench_ff=None) -> np.ndarray:

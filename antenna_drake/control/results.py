@@ -139,7 +139,7 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
             out / "INCOMPLETE.txt", f"This run is INCOMPLETE: it stopped at t = {failure.time_s:.6g} s "
                                     f"(condition {failure.condition}).\n{failure.message}\n")
     if plots:
-        from antenna_drake.control.plots import plot_actuator_forces, plot_tracking_error
+        from antenna_drake.plots.control import plot_actuator_forces, plot_tracking_error
 
         for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
             fig = fn(result)

@@ -248,7 +248,7 @@ def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs)
     run.validate()
     if scenario is None:
         from antenna_drake.config.plausibility import check_scenario
-        from antenna_drake.scenario import load_scenario
+        from antenna_drake.config.scenario import load_scenario
 
         scenario = load_scenario(run.scenario, run.scenario_overrides)
         check_scenario(scenario)

@@ -70,9 +70,9 @@ def inside_counts(prediction) -> dict:
 
 def identifiability_table(opt) -> Table:
     """The calibrated payload and the assumed geometry: their spread before and after Table 3 (linear-Gaussian)."""
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.config.uncertainty import load_uncertainty
     from antenna_drake.paper.predictions import config_for_study, default_uncertainty_path, scenario_covariance
-    from antenna_drake.scenario import load_scenario
     from antenna_drake.uncertainty.inputs import build_input_model
 
     cfg = config_for_study(load_uncertainty(default_uncertainty_path()), {})

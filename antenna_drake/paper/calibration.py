@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from antenna_drake.calibration import CalibrationResult, calibrate
-from antenna_drake.scenario import Scenario
+from antenna_drake.config.scenario import Scenario
 
 #: Parameters fitted to the paper's Table 3 (initial position, K1) and their bounds.
 PAPER_CALIBRATION_PARAMETERS = {
@@ -34,8 +34,8 @@ def calibrate_paper(scenario: Scenario | None = None, frequency_uncertainty_rel:
     relative uncertainty of each of the paper's frequencies behind the reported
     covariance (default 0.5 %, an assumption: the paper gives none).
     """
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.paper.values import TABLE3_FREQUENCIES_HZ
-    from antenna_drake.scenario import load_scenario
 
     s = load_scenario("paper_k1") if scenario is None else scenario
     return calibrate(s, TABLE3_FREQUENCIES_HZ[("initial", "K1")], PAPER_CALIBRATION_PARAMETERS,

@@ -60,10 +60,10 @@ def _run_specs(short: bool, setup):
     """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
     from antenna_drake.config.controllers import WorkspaceControllerConfig
     from antenna_drake.config.run import SimulationConfig
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.control.simulate import scaled_model_scenario
     from antenna_drake.loop_analysis.pointing_budget import budget_runs
     from antenna_drake.loop_analysis.runs import RunSpec
-    from antenna_drake.scenario import load_scenario
 
     payloads = PAYLOADS[:1] if short else PAYLOADS
     specs = []
@@ -87,8 +87,8 @@ def _run_specs(short: bool, setup):
 def loop_entry(name: str, law: str) -> dict:
     """Linear analysis of ``law`` on scenario ``name`` (as ``antenna-drake loop``): a table row and plot data."""
     from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.loop_analysis import loop as L
-    from antenna_drake.scenario import load_scenario
 
     cl, ctx, _ = L.build_loop_model(load_scenario(name), default_controller_config(law))
     lp = L.discrete_loop(cl, ctx)
@@ -286,13 +286,13 @@ def _envelope_tables(envelopes, loops, path, bound):
 
 def study_control(opt) -> Section:
     """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant (module docstring)."""
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.loop_analysis.envelope import validate, wind_envelope
     from antenna_drake.loop_analysis.loop_response import build_path_loop
     from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
     from antenna_drake.loop_analysis.runs import run_batch
     from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
     from antenna_drake.plots import control as plots
-    from antenna_drake.scenario import load_scenario
 
     short = bool(opt.short)
     setup = BudgetSetup(maneuver=short_maneuver(), nodes=(0.0, 1.0)) if short else BudgetSetup(nodes=STUDY_NODES)

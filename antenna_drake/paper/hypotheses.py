@@ -137,7 +137,7 @@ class Hypothesis:
 
 def evaluate_hypotheses(num_samples: int = 201) -> dict:
     """All hypotheses with their residuals, and the chosen numbering (see the module docstring)."""
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     k1, cal = load_scenario("paper_k1"), load_scenario("paper_calibrated")
     L = pv.TABLE2_LOAD_KG

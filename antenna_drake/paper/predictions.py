@@ -178,7 +178,7 @@ def make_study(name: str, **options) -> Study:
 
 
 def default_uncertainty_path() -> Path:
-    from antenna_drake.scenario import scenario_dir
+    from antenna_drake.config.scenario import scenario_dir
 
     return scenario_dir() / "uncertainty" / "paper_uncertainty.yaml"
 
@@ -186,8 +186,8 @@ def default_uncertainty_path() -> Path:
 def scenario_covariance(scenario_name_or_path: str | None, config):
     """The calibration covariance of a scenario (or None) and where it came from, as ``config`` says."""
     from antenna_drake.calibration import covariance_path
+    from antenna_drake.config.scenario import DEFAULT_SCENARIO, resolve_scenario_path
     from antenna_drake.config.uncertainty import load_covariance
-    from antenna_drake.scenario import DEFAULT_SCENARIO, resolve_scenario_path
 
     choice = config.calibration_covariance
     if choice == "none":
@@ -219,8 +219,8 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
     """
     import dataclasses
 
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.config.uncertainty import UncertaintyConfig, load_uncertainty
-    from antenna_drake.scenario import load_scenario
     from antenna_drake.uncertainty.inputs import build_input_model
     from antenna_drake.uncertainty.propagation import propagate
 

@@ -46,8 +46,8 @@ class ReproduceOptions:
 
 def study_kinematics(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.1 and Fig. 5: motion forms, leg lengths, workspace."""
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.plots.kinematics import plot_motion_forms, plot_workspace
-    from antenna_drake.scenario import load_scenario
 
     s = load_scenario("paper_k1")
     g = s.geometry()
@@ -97,10 +97,10 @@ def study_kinematics(opt: ReproduceOptions) -> Section:
 def study_forces(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.2, Table 2, Figs. 7-8: actuator forces along roll and pitch, under hypotheses H1-H4."""
     from antenna_drake import motion
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.paper.forces import SHIPPED, run_setup
     from antenna_drake.paper.tables import table2_report
     from antenna_drake.plots.forces import plot_figures_7_8
-    from antenna_drake.scenario import load_scenario
 
     hyp = opt.hypotheses()
     numbering = hyp["numbering"].ours

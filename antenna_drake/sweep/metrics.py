@@ -31,8 +31,8 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
+from antenna_drake.config.scenario import Scenario
 from antenna_drake.config.validation import ConfigError, choice, in_range
-from antenna_drake.scenario import Scenario
 from antenna_drake.sweep.errors import SweepSpecError
 
 

@@ -11,8 +11,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from antenna_drake.config.scenario import Scenario, validate_scenario
 from antenna_drake.config.validation import ConfigError, in_range, integer
-from antenna_drake.scenario import Scenario, validate_scenario
 from antenna_drake.sweep import executors, store
 from antenna_drake.sweep.chunks import (
     STATUSES,

@@ -45,10 +45,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from antenna_drake.config.scenario import Scenario
 from antenna_drake.config.uncertainty import CalibrationCovariance, UncertainQuantity, UncertaintyConfig
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.parameters import PARAMETERS, get_parameter
-from antenna_drake.scenario import Scenario
 
 
 class InputError(ConfigError):
@@ -250,8 +250,8 @@ def assumed_sensitivity(scenario: Scenario, cov: CalibrationCovariance, names: l
     ``steps[name]`` in the parameter's unit (a zero step gives a zero column).
     """
     from antenna_drake.calibration import default_frequency_model
+    from antenna_drake.config.scenario import scenario_to_yaml
     from antenna_drake.parameters import apply_parameters
-    from antenna_drake.scenario import scenario_to_yaml
 
     key = None
     if frequency_model is None:  # the default model is deterministic: reuse a result of this process
