@@ -160,7 +160,7 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                            health=health_limits)
     sim = Simulator(cl.diagram)
     ctx = sim.get_mutable_context()
-    cl.initialize(ctx, scenario.home_pose)
+    cl.initialize(ctx, getattr(maneuver, "start_pose", scenario.home_pose))  # a sampled path starts at its own pose
     sim_config = config.resolved_simulator_config()
     if sim_config is None:
         from antenna_drake.control.stepping import reference_simulator_config

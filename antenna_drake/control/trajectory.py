@@ -13,6 +13,10 @@ follows ``X(t) = X_0 + delta s(t/T)``.
 
 Peak rates: ``|sdot| <= 1.875 / T``, ``|sddot| <= 5.7735 / T^2``.
 
+A maneuver object with an ``evaluate(t)`` method (a sampled path such as
+:class:`antenna_drake.orbits.path.PathManeuver`) is evaluated by that method
+instead, from its own ``start_pose``.
+
 The ``paper`` maneuver
 ----------------------
 The paper (Sec. 5, Fig. 12) runs a 2 s closed-loop test "completing pitch,
@@ -70,6 +74,8 @@ def evaluate_maneuver(
     Vdot_d : (N, 6) [a_WC_W, alpha_WP_W] (m/s^2, rad/s^2)
     (shape (6,) each for scalar t)
     """
+    if hasattr(maneuver, "evaluate"):  # a sampled path (e.g. a satellite pass): its own law, from its start pose
+        return maneuver.evaluate(t)
     t_arr = np.asarray(t, float)
     if t_arr.ndim == 0:
         return evaluate_maneuver_one(maneuver, home_pose, float(t_arr))
@@ -84,6 +90,8 @@ def evaluate_maneuver(
 
 def evaluate_maneuver_one(maneuver: Maneuver, home_pose, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`evaluate_maneuver` for one time in float arithmetic (the per-control-step path), (6,) each."""
+    if hasattr(maneuver, "evaluate"):
+        return maneuver.evaluate(float(t))
     T = float(maneuver.move_duration_s)
     if not T > 0:
         raise ValueError(f"move_duration_s = {T} must be > 0 s")

@@ -1,0 +1,1 @@
+"""Orbital mechanics for satellite tracking: TLEs, passes, look angles, the platform attitude of a pass."""
