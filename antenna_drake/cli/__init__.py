@@ -37,6 +37,7 @@ COMMAND_MODULES = [
     "forces",
     "modal",
     "frf",
+    "track",
 ]
 
 

@@ -142,4 +142,4 @@ def pose_rates(t_s: np.ndarray, poses: np.ndarray):
 def leg_speeds(geometry: kin.Geometry, t_s: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """Leg length rates (N, 6) m/s of the hexapod following ``poses`` at times ``t_s``."""
     X, V, _ = pose_rates(t_s, poses)
-    return kin.leg_rates(geometry, X, V).ldot
+    return kin.leg_rates(geometry, X, V).length_rates
