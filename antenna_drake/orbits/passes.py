@@ -61,8 +61,8 @@ def find_passes(tle, site: Site, t0_utc: dt.datetime, duration_s: float, min_ele
         return float(brentq(f, a, b, xtol=TIME_TOLERANCE_S))
 
     edges = np.flatnonzero(np.diff(up.astype(int)))
-    starts = [0] if up[0] else []
-    ends = []
+    starts: list[int] = [0] if up[0] else []
+    ends: list[int] = []
     for k in edges:
         (starts if not up[k] else ends).append(k)
     if up[-1]:

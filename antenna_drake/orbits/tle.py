@@ -119,7 +119,7 @@ def _check_line(where: str, line: str, number: int) -> list[float]:
 
 def _epoch(year2: float, day: float) -> dt.datetime:
     year = int(year2) + (1900 if year2 >= 57 else 2000)
-    return dt.datetime(year, 1, 1, tzinfo=dt.timezone.utc) + dt.timedelta(days=day - 1.0)
+    return dt.datetime(year, 1, 1, tzinfo=dt.UTC) + dt.timedelta(days=day - 1.0)
 
 
 def parse_tle_text(text: str, source: str = "<text>") -> list[Tle]:

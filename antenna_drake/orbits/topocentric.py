@@ -73,8 +73,8 @@ class Site:
 
 def julian_dates(t0_utc: dt.datetime, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(whole, fraction) Julian dates of ``t0_utc + t_s`` (s), split for SGP4's precision."""
-    t0 = t0_utc.astimezone(dt.timezone.utc)
-    days = (t0 - dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)).total_seconds() / 86400.0
+    t0 = t0_utc.astimezone(dt.UTC)
+    days = (t0 - dt.datetime(1970, 1, 1, tzinfo=dt.UTC)).total_seconds() / 86400.0
     jd0 = _UNIX_EPOCH_JD + np.floor(days)
     fr = (days - np.floor(days)) + np.asarray(t_s, float) / 86400.0
     whole = np.floor(fr)
@@ -170,7 +170,7 @@ def parse_utc(text: str, field: str = "--start") -> dt.datetime:
         raise ValueError(f"{field} '{text}' is not an ISO 8601 time (e.g. 2024-04-19T12:00:00Z)") from None
     if t.tzinfo is None:
         raise ValueError(f"{field} '{text}' has no time zone: end it with Z for UTC (e.g. 2024-04-19T12:00:00Z)")
-    t = t.astimezone(dt.timezone.utc)
+    t = t.astimezone(dt.UTC)
     if not 1957 <= t.year <= 2100:
         raise ValueError(f"{field} '{text}': year {t.year} is outside the allowed range [1957, 2100]")
     return t
@@ -179,4 +179,4 @@ def parse_utc(text: str, field: str = "--start") -> dt.datetime:
 def format_utc(t0_utc: dt.datetime, t_s: float) -> str:
     """ISO 8601 UTC text of ``t0_utc + t_s`` to the millisecond, ending in Z."""
     t = t0_utc + dt.timedelta(seconds=float(t_s))
-    return t.astimezone(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"
+    return t.astimezone(dt.UTC).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"

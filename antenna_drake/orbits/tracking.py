@@ -121,7 +121,7 @@ def fly(scenario, path: PathManeuver, config, model: str = "full", progress=None
     else:
         from antenna_drake.control.simulate import simulate_closed_loop
 
-        res = simulate_closed_loop(scenario, path, config, progress=progress, stop=stop)
+        res = simulate_closed_loop(scenario, path, config, progress=progress, stop=stop)  # type: ignore[arg-type]
         logs, summary = res.logs, res.summary
     fig = flown_figures(logs["time_s"], logs["desired_pose"], logs["platform_pose"], logs["actuator_forces_n"],
                         logs["actuator_speed_m_s"])
