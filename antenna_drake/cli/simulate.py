@@ -166,6 +166,9 @@ def add_arguments(parser):
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="no PNG plots (the default)")
     parser.add_argument("--progress", action="store_true",
                         help="print the simulated time on stderr every 0.1 s of simulated time")
+    parser.add_argument("--model", choices=["full", "linear"], default="full",
+                        help="full: the Drake simulation (default); linear: the sampled loop linearized along the "
+                             "maneuver, far faster, with the nonlinear terms it leaves out listed in its output")
     parser.add_argument("--meshcat", action="store_true",
                         help="add a Meshcat visualizer and write animation.html to --out (off by default)")
     add_json_argument(parser)
@@ -305,6 +308,10 @@ def run(args) -> CommandResult:
     maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)
     check_run(cfg, maneuver.move_duration_s)
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    if getattr(args, "model", "full") == "linear":
+        from antenna_drake.cli.simulate_linear import run_linear
+
+        return run_linear(args, cfg, scenario, maneuver)
     options = {k: v for k, v in vars(args).items() if not k.startswith("_")}
     progress = None
     if args.progress:
