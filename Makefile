@@ -85,10 +85,11 @@ test: lint browser
 test-fast: lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow and not notebook and not browser"
 
-# Mutation testing (mutmut) of the modules given by MUTATE=path[,path...]; reports a score, not part of make test.
+# Mutation testing (mutmut, locked) of MUTATE="module.py ..." against TESTS="tests/test_x.py ..." in a scratch
+# copy of the checkout; prints the score per module (tools/mutation.py). Not part of make test.
 mutation: $(BIN)/.installed
 	$(BIN)/python -m pip install --quiet -c $(LOCK) mutmut
-	MUTATE="$(MUTATE)" $(BIN)/python tools/mutation.py
+	MUTATE="$(MUTATE)" TESTS="$(TESTS)" $(BIN)/python tools/mutation.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache
