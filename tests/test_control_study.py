@@ -81,6 +81,16 @@ def test_contributions_combine_consistently_with_the_total(budget):
     # The envelope's superposition (no-wind run + linear wind) predicts the measured total (measured 0.2 %).
     assert budget.predicted_max_deg == pytest.approx(budget.measured_max_deg, rel=0.02)
     assert budget.measured_max_deg <= BOUND_DEG
+    # At the beam: the lines mapped to boresight error vectors add up to the mapped total, whose length is the
+    # run's exact boresight error to small-angle accuracy (errors of 1e-4 rad: relative 1e-6 expected, 1e-4 allowed).
+    run = budget.runs["total"]
+    mapped = run.boresight_vectors_deg(sum(c.signal_deg for c in budget.chain))
+    np.testing.assert_allclose(mapped, run.boresight_vectors_deg(), rtol=0, atol=1e-15)
+    assert budget.measured_boresight_max_deg == run.summary["max_boresight_error_deg"]
+    assert np.linalg.norm(mapped, axis=1).max() == pytest.approx(budget.measured_boresight_max_deg, rel=1e-4)
+    assert budget.measured_boresight_max_deg <= budget.sum_of_boresight_max_deg + 1e-12
+    assert budget.predicted_boresight_max_deg == pytest.approx(budget.measured_boresight_max_deg, rel=0.02)
+    assert budget.measured_boresight_max_deg <= BOUND_DEG
 
 
 def test_structural_term_is_linear_in_the_compliance(budget, calibrated):
@@ -134,6 +144,9 @@ def test_envelope_superposition_matches_a_simulation_at_another_speed(budget, ca
     assert rows[0]["linear_wind_max_deg"] == pytest.approx(rows[0]["simulated_wind_max_deg"], rel=0.05)
     assert env.at(25.0) == pytest.approx(rows[0]["predicted_max_deg"], rel=1e-9)
     assert env.exceeds_at_m_s is None and env.bound_speed_lower_estimate_m_s > 25.0
+    # the same at the beam: the superposition's boresight maximum against the simulated run's
+    assert rows[0]["predicted_boresight_max_deg"] == pytest.approx(rows[0]["simulated_boresight_max_deg"], rel=0.02)
+    assert env.boresight_at(25.0) == pytest.approx(rows[0]["predicted_boresight_max_deg"], rel=1e-9)
 
 
 def test_path_loop_recursion_matches_the_frequency_response(home_loop):
@@ -195,6 +208,10 @@ def test_short_control_study_writes_consistent_tables(tmp_path):
     assert float(track[("paper_calibrated", "cascade")]["max (deg)"]) == pytest.approx(b["measured_max_deg"])
     budget_rows = {r["contribution"]: r for r in csv.DictReader((out / "pointing_budget.csv").open())}
     assert float(budget_rows["measured total"]["paper_calibrated max (deg)"]) == pytest.approx(b["measured_max_deg"])
+    assert float(track[("paper_calibrated", "cascade")]["max boresight (deg)"]) == pytest.approx(
+        b["measured_boresight_max_deg"])
+    assert float(budget_rows["measured total"]["paper_calibrated boresight max (deg)"]) == pytest.approx(
+        b["measured_boresight_max_deg"])
     val = next(csv.DictReader((out / "envelope_validation.csv").open()))
     assert float(val["simulated max (deg)"]) == pytest.approx(b["measured_max_deg"])
     assert float(val["predicted max (deg)"]) == pytest.approx(b["predicted_max_deg"])

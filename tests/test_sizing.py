@@ -163,3 +163,20 @@ def test_cli_size_of_a_run_folder_reads_its_logs_npz_or_csv(tmp_path, capsys):
     for a, b in zip(d2["closed_loop"]["legs"], loop["legs"]):
         assert a["peak_force_n"] == pytest.approx(b["peak_force_n"], rel=1e-8)
         assert a["peak_power_w"] == pytest.approx(b["peak_power_w"], rel=1e-7)
+
+
+def test_report_section_sizes_the_three_readings_of_ten_tonnes():
+    from antenna_drake.paper.sizing_study import READINGS, study_sizing
+    from antenna_drake.paper.studies import ReproduceOptions
+
+    sec = study_sizing(ReproduceOptions(short=True))
+    rows = {r[0]: r for r in sec.tables[0].rows}
+    assert set(rows) == {label for label, *_ in READINGS}
+    whole, added, replaced = (rows[label] for label, *_ in READINGS)
+    assert [whole[3], added[3], replaced[3]] == ["scenario", "added", "replaced"]
+    cal = load_scenario("paper_calibrated").payload.mass_kg
+    assert added[2] == pytest.approx(cal + 10000.0) and whole[2] == replaced[2] == 10000.0
+    assert added[4] > replaced[4]  # 10 t on top of the calibrated payload needs more force than 10 t instead of it
+    direct = sizing.size_maneuver(load_scenario("paper_10t"), "paper", samples=401).to_dict()
+    assert whole[4] == pytest.approx(direct["peak_force_n"], rel=1e-12)
+    assert "whole payload" in sec.text and "10 t" in sec.text

@@ -13,6 +13,11 @@ along the maneuver (:class:`~antenna_drake.loop_analysis.loop_response.PathLoop`
 scales with V^2 (dynamic pressure); the gusts' spectrum also changes shape with V (Kaimal: L/V).
 Time simulations at a few speeds check the superposition (:func:`validate`).
 
+The requirement is judged at the beam: ``max_boresight_error_deg`` is the maximum over the run of the
+boresight error (the roll/pitch/yaw superposition mapped to the small-angle boresight error vector along
+the commanded path, :func:`antenna_drake.pointing.boresight_error_vectors`), and ``exceeds_at_m_s`` and
+``bound_speed_lower_estimate_m_s`` use it; ``max_error_deg`` stays the largest roll/pitch/yaw component.
+
 Also per speed:
 
 * ``steady_error_deg``: the error left by the mean wind when the loop holds the maneuver's final
@@ -30,7 +35,7 @@ import math
 
 import numpy as np
 
-from antenna_drake.loop_analysis.runs import RunSignals, signal_stats
+from antenna_drake.loop_analysis.runs import RunSignals, signal_stats, vector_stats
 
 #: Default speeds of the dense curve, m/s.
 DEFAULT_SPEEDS_M_S = tuple(float(v) for v in np.arange(0.0, 25.5, 1.0))
@@ -52,11 +57,23 @@ class Envelope:
     no_wind_max_deg: float
     bound_deg: float
     validation: list = dataclasses.field(default_factory=list)
+    # At the beam (module docstring), deg: per speed, the maximum boresight error and the wind term's; no wind.
+    max_boresight_error_deg: np.ndarray | None = None
+    wind_boresight_max_deg: np.ndarray | None = None
+    no_wind_boresight_max_deg: float = math.nan
+
+    @property
+    def _judged(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(max error, wind max, no-wind max) the bound judges: the boresight figures where known."""
+        if self.max_boresight_error_deg is None or self.wind_boresight_max_deg is None:
+            return self.max_error_deg, self.wind_max_deg, self.no_wind_max_deg
+        return self.max_boresight_error_deg, self.wind_boresight_max_deg, self.no_wind_boresight_max_deg
 
     @property
     def exceeds_at_m_s(self) -> float | None:
-        """Lowest speed of the dense curve where the maximum error reaches the bound (interpolated), else None."""
-        v, e = self.speeds_m_s, self.max_error_deg
+        """Lowest speed of the dense curve where the maximum boresight error reaches the bound (interpolated),
+        else None."""
+        v, e = self.speeds_m_s, self._judged[0]
         over = np.flatnonzero(e >= self.bound_deg)
         if over.size == 0:
             return None
@@ -72,18 +89,26 @@ class Envelope:
         A lower estimate of where the bound is reached beyond the curve (the maximum of a sum is at most
         the sum of the maxima), if the wind term keeps scaling with V^2; inf where nothing is left.
         """
-        v, w = float(self.speeds_m_s[-1]), float(self.wind_max_deg[-1])
-        room = self.bound_deg - self.no_wind_max_deg
+        _, wind, no_wind = self._judged
+        v, w = float(self.speeds_m_s[-1]), float(wind[-1])
+        room = self.bound_deg - no_wind
         if room <= 0:
             return 0.0
         return math.inf if w <= 0 else v * math.sqrt(room / w)
 
     def at(self, speed_m_s: float) -> float:
-        """The predicted maximum error at one speed (interpolated on the dense curve), deg."""
+        """The predicted maximum error (largest roll/pitch/yaw component) at one speed (interpolated), deg."""
         return float(np.interp(speed_m_s, self.speeds_m_s, self.max_error_deg))
 
+    def boresight_at(self, speed_m_s: float) -> float:
+        """The predicted maximum boresight error at one speed (interpolated on the dense curve), deg."""
+        return float(np.interp(speed_m_s, self.speeds_m_s, self._judged[0]))
+
     def summary(self) -> dict:
+        b = self.max_boresight_error_deg
         return {"controller": self.controller, "speeds_m_s": self.speeds_m_s.tolist(),
+                "max_boresight_error_deg": None if b is None else b.tolist(),
+                "no_wind_boresight_max_deg": self.no_wind_boresight_max_deg,
                 "max_error_deg": self.max_error_deg.tolist(), "steady_error_deg": self.steady_error_deg.tolist(),
                 "gust_rms_deg": self.gust_rms_deg.tolist(), "no_wind_max_deg": self.no_wind_max_deg,
                 "exceeds_bound_at_m_s": self.exceeds_at_m_s,
@@ -161,8 +186,14 @@ def wind_envelope(path_loop, no_wind: RunSignals, wind, *, speeds=DEFAULT_SPEEDS
     wind_max = np.abs(e_w).max(axis=(0, 1))
     steady = steady_error(path_loop, wind, speeds)
     rms = gust_rms(path_loop.loops[0], wind, speeds, path_loop.home_pose)
-    return Envelope(scenario_name, controller, speeds, max_err, wind_max, steady, rms,
-                    signal_stats(no_wind.rpy_error_deg)[0], float(bound_deg))
+    env = Envelope(scenario_name, controller, speeds, max_err, wind_max, steady, rms,
+                   signal_stats(no_wind.rpy_error_deg)[0], float(bound_deg))
+    if no_wind.desired_pose is not None:
+        beam = no_wind.boresight_vectors_deg  # linear in the roll/pitch/yaw errors along the commanded path
+        env.max_boresight_error_deg = np.linalg.norm(beam(np.moveaxis(total, 2, 0)), axis=-1).max(axis=1)
+        env.wind_boresight_max_deg = np.linalg.norm(beam(np.moveaxis(e_w, 2, 0)), axis=-1).max(axis=1)
+        env.no_wind_boresight_max_deg = vector_stats(beam())[0]
+    return env
 
 
 def validate(envelope: Envelope, path_loop, no_wind: RunSignals, runs: dict[float, RunSignals], wind) -> list[dict]:
@@ -173,9 +204,15 @@ def validate(envelope: Envelope, path_loop, no_wind: RunSignals, runs: dict[floa
                                                                 r.time_s)))[:, :, 0]
         pred = signal_stats(no_wind.rpy_error_deg + e_w)[0]
         sim = float(r.summary["max_tracking_error_deg"])
-        rows.append({"speed_m_s": float(v), "simulated_max_deg": sim, "predicted_max_deg": pred,
-                     "difference_percent": 100.0 * (pred - sim) / sim,
-                     "simulated_wind_max_deg": signal_stats(r.rpy_error_deg - no_wind.rpy_error_deg)[0],
-                     "linear_wind_max_deg": signal_stats(e_w)[0]})
+        row = {"speed_m_s": float(v), "simulated_max_deg": sim, "predicted_max_deg": pred,
+               "difference_percent": 100.0 * (pred - sim) / sim,
+               "simulated_wind_max_deg": signal_stats(r.rpy_error_deg - no_wind.rpy_error_deg)[0],
+               "linear_wind_max_deg": signal_stats(e_w)[0]}
+        if no_wind.desired_pose is not None and "max_boresight_error_deg" in r.summary:
+            b_sim = float(r.summary["max_boresight_error_deg"])
+            b_pred = vector_stats(no_wind.boresight_vectors_deg(no_wind.rpy_error_deg + e_w))[0]
+            row.update({"simulated_boresight_max_deg": b_sim, "predicted_boresight_max_deg": b_pred,
+                        "boresight_difference_percent": 100.0 * (b_pred - b_sim) / b_sim})
+        rows.append(row)
     envelope.validation = rows
     return rows

@@ -25,6 +25,12 @@ pitch and yaw, on the true pose)::
   loads, beyond what the controller's deflection compensation removes); *servo* is ``e_rigid``, the
   same servo on a rigid structure. The wind's and the model error's own deflections stay in their lines.
 
+Boresight: every line is also given at the beam (``boresight_max_deg``, ``boresight_rms_deg``): its
+roll/pitch/yaw signal mapped to the small-angle boresight error vector along the commanded path
+(:func:`antenna_drake.pointing.boresight_error_vectors`, linear, so the mapped lines still add up to the
+mapped total); the measured total is the run's own ``max_boresight_error_deg``. The requirement judges
+the boresight figures.
+
 The chain telescopes: the five signals add up to the total exactly, so how they combine is a question
 of their maxima and RMS values, which do not add (their peaks fall at different times and axes):
 the table gives the sum of the maxima (a bound), their root sum of squares (independent
@@ -55,7 +61,7 @@ import numpy as np
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
 from antenna_drake.loop_analysis.loop_response import DEFAULT_NODES, build_path_loop, sensor_error_std, stationary_std
-from antenna_drake.loop_analysis.runs import RunSignals, RunSpec, run_all, signal_stats
+from antenna_drake.loop_analysis.runs import RunSignals, RunSpec, run_all, signal_stats, vector_stats
 
 #: The chain of budget runs, in order.
 BUDGET_RUNS = ("servo", "servo_stiff", "model", "no_wind", "total")
@@ -183,6 +189,10 @@ class Contribution:
     linear_max_deg: float = math.nan
     linear_rms_deg: float = math.nan
     linear_source: str = ""
+    # The same line at the beam (boresight error vector along the commanded path), deg.
+    boresight_max_deg: float = math.nan
+    boresight_rms_deg: float = math.nan
+    linear_boresight_max_deg: float = math.nan
 
 
 @dataclasses.dataclass
@@ -202,6 +212,10 @@ class PointingBudget:
     wind_interaction_time_s: float
     runs: dict
     path_loop: Any = None
+    # At the beam: the total run's max and RMS boresight error, and the superposition's prediction, deg.
+    measured_boresight_max_deg: float = math.nan
+    measured_boresight_rms_deg: float = math.nan
+    predicted_boresight_max_deg: float = math.nan
 
     def contribution(self, name: str) -> Contribution:
         return next(c for c in self.contributions if c.name == name)
@@ -223,11 +237,27 @@ class PointingBudget:
     def rss_of_rms_deg(self) -> float:
         return float(math.sqrt(sum(c.rms_deg**2 for c in self.chain)))
 
+    @property
+    def sum_of_boresight_max_deg(self) -> float:
+        return float(sum(c.boresight_max_deg for c in self.chain))
+
+    @property
+    def rss_of_boresight_max_deg(self) -> float:
+        return float(math.sqrt(sum(c.boresight_max_deg**2 for c in self.chain)))
+
     def summary(self) -> dict:
         """JSON-ready numbers."""
         return {"contributions": {c.name: {"max_deg": c.max_deg, "rms_deg": c.rms_deg, "source": c.source,
-                                           "linear_max_deg": c.linear_max_deg, "linear_rms_deg": c.linear_rms_deg}
+                                           "linear_max_deg": c.linear_max_deg, "linear_rms_deg": c.linear_rms_deg,
+                                           "boresight_max_deg": c.boresight_max_deg,
+                                           "boresight_rms_deg": c.boresight_rms_deg,
+                                           "linear_boresight_max_deg": c.linear_boresight_max_deg}
                                   for c in self.contributions},
+                "measured_boresight_max_deg": self.measured_boresight_max_deg,
+                "measured_boresight_rms_deg": self.measured_boresight_rms_deg,
+                "predicted_boresight_max_deg": self.predicted_boresight_max_deg,
+                "sum_of_boresight_max_deg": self.sum_of_boresight_max_deg,
+                "rss_of_boresight_max_deg": self.rss_of_boresight_max_deg,
                 "measured_max_deg": self.measured_max_deg, "measured_rms_deg": self.measured_rms_deg,
                 "sum_of_max_deg": self.sum_of_max_deg, "rss_of_max_deg": self.rss_of_max_deg,
                 "rss_of_rms_deg": self.rss_of_rms_deg, "predicted_max_deg": self.predicted_max_deg,
@@ -287,10 +317,20 @@ def pointing_budget(scenario, setup: BudgetSetup | None = None, *, runs: dict | 
     rng = np.random.default_rng(st.sensors.seed)
     lin_noise = np.degrees(path_loop.response(t, sensor_errors=rng.standard_normal((t.size, std.size)) * std))
 
+    total = r["total"]
+    has_poses = total.desired_pose is not None
+
+    def beam(sig):
+        """(max, RMS) deg of a roll/pitch/yaw signal at the beam, NaN without commanded poses."""
+        return vector_stats(total.boresight_vectors_deg(sig)) if sig is not None and has_poses else (math.nan,
+                                                                                                    math.nan)
+
     def con(name, label, source, sig, lin=None, lin_source="", lin_rms=None):
         mx, rms = signal_stats(sig) if sig is not None else (math.nan, math.nan)
         lmx, lrms = signal_stats(lin) if lin is not None else (math.nan, math.nan)
-        return Contribution(name, label, source, mx, rms, sig, lmx, lrms if lin_rms is None else lin_rms, lin_source)
+        bmx, brms = beam(sig)
+        return Contribution(name, label, source, mx, rms, sig, lmx, lrms if lin_rms is None else lin_rms, lin_source,
+                            bmx, brms, beam(lin)[0])
 
     sim = "simulation"
     F_txt = f"x{F:g}"
@@ -315,5 +355,7 @@ def pointing_budget(scenario, setup: BudgetSetup | None = None, *, runs: dict | 
     pred_max = signal_stats(e["no_wind"] + lin_wind)[0]
     gap = np.abs(signals["wind"] - lin_wind).max(axis=1)
     k = int(np.argmax(gap))
+    b_max = float(total.summary.get("max_boresight_error_deg", beam(e["total"])[0]))
+    b_rms = float(total.summary.get("rms_boresight_error_deg", beam(e["total"])[1]))
     return PointingBudget(scenario.name, st, t, contributions, m_max, m_rms, pred_max, float(gap[k]), float(t[k]), r,
-                          path_loop)
+                          path_loop, b_max, b_rms, beam(e["no_wind"] + lin_wind)[0])

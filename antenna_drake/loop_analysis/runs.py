@@ -42,6 +42,8 @@ class RunSignals:
     setup : leg model, controller, derived gains, bushing stiffness.
     wind_wrench : (N, 6) logged wind wrench (N, N m) or None.
     wall_time_s : wall-clock time of the run, s.
+    desired_pose : (N, 6) commanded pose (m, rad) or None.
+    boresight_axis : (3,) the dish axis in the platform frame.
     """
 
     name: str
@@ -51,18 +53,32 @@ class RunSignals:
     setup: dict
     wind_wrench: np.ndarray | None
     wall_time_s: float
+    desired_pose: np.ndarray | None = None
+    boresight_axis: tuple = (0.0, 0.0, 1.0)
 
     @property
     def rpy_error_deg(self) -> np.ndarray:
         return np.degrees(self.rpy_error_rad)
 
+    def boresight_vectors_deg(self, rpy_error_deg: np.ndarray | None = None) -> np.ndarray:
+        """Small-angle boresight error vectors (N, 3) deg of this run's (or the given) roll/pitch/yaw errors
+        along its commanded poses (:func:`antenna_drake.pointing.boresight_error_vectors`: linear in the
+        errors, so differences of runs on the same commanded path add up)."""
+        from antenna_drake.pointing import boresight_error_vectors
+
+        if self.desired_pose is None:
+            raise ValueError(f"run {self.name}: no commanded poses recorded (boresight errors need them)")
+        e = self.rpy_error_deg if rpy_error_deg is None else np.asarray(rpy_error_deg, float)
+        return boresight_error_vectors(self.desired_pose, e, self.boresight_axis)
+
     @classmethod
     def from_result(cls, name: str, result, wall_time_s: float = float("nan")) -> RunSignals:
         """The signals of a :class:`~antenna_drake.control.simulate.ClosedLoopResult`."""
         logs = result.logs
+        axis = tuple(float(x) for x in result.summary.get("boresight_axis", (0.0, 0.0, 1.0)))
         return cls(name, np.asarray(logs["time_s"]), np.asarray(logs["rpy_error_rad"]), dict(result.summary),
                    dict(result.setup), None if "wind_wrench" not in logs else np.asarray(logs["wind_wrench"]),
-                   wall_time_s)
+                   wall_time_s, np.asarray(logs["desired_pose"]) if "desired_pose" in logs else None, axis)
 
 
 def run_one(spec: RunSpec) -> RunSignals:
@@ -155,3 +171,9 @@ def signal_stats(signal_deg: np.ndarray) -> tuple[float, float]:
     """
     e = np.asarray(signal_deg, float)
     return float(np.max(np.abs(e))), float(np.max(np.sqrt(np.mean(e**2, axis=0))))
+
+
+def vector_stats(vectors_deg: np.ndarray) -> tuple[float, float]:
+    """(maximum, RMS) over the run of the length of a vector signal (N, 3) deg (a boresight error)."""
+    n = np.linalg.norm(np.asarray(vectors_deg, float), axis=-1)
+    return float(np.max(n)), float(np.sqrt(np.mean(n**2)))

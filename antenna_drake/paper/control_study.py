@@ -145,8 +145,9 @@ def _tracking_rows(runs, budgets, loops, bound, setup):
     def row(scenario, plant, ctrl, r):
         sm = r.summary
         out.append([scenario, plant, ctrl, case, *sm["max_tracking_error_rpy_deg"], sm["max_tracking_error_deg"],
+                    sm["max_boresight_error_deg"], sm["final_boresight_error_deg"], sm["max_polarization_error_deg"],
                     sm["final_tracking_error_deg"], sm.get("max_estimation_error_deg", math.nan),
-                    sm["max_actuator_force_n"], sm["saturated"], bound, sm["max_tracking_error_deg"] <= bound,
+                    sm["max_actuator_force_n"], sm["saturated"], bound, sm["max_boresight_error_deg"] <= bound,
                     sm["real_time_factor"]])
 
     for name in budgets:
@@ -160,7 +161,7 @@ def _tracking_rows(runs, budgets, loops, bound, setup):
                 p = e["unstable_pole"]
                 out.append([name, "series-elastic legs, sensors", law,
                             f"not simulated: the linear loop is unstable (pole {p['frequency_hz']:.3g} Hz, "
-                            f"damping {p['damping_ratio']:.2g}, abs(z) = {p['magnitude_z']:.4f})", *[math.nan] * 5,
+                            f"damping {p['damping_ratio']:.2g}, abs(z) = {p['magnitude_z']:.4f})", *[math.nan] * 8,
                             math.nan, math.nan, None, bound, False, math.nan])
     for key in (k for k in runs if k.endswith(":first_round")):
         row(key.split(":")[0], "first round: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
@@ -172,10 +173,15 @@ def _tracking_table(rows) -> Table:
         "tracking_error",
         "Pointing error of the paper maneuver (true pose; max over the run)",
         ["scenario", "plant", "controller", "case", "roll (deg)", "pitch (deg)", "yaw (deg)", "max (deg)",
+         "max boresight (deg)", "final boresight (deg)", "max polarization (deg)",
          "final (deg)", "max estimation error (deg)", "max actuator force (N)", "saturated", "paper bound (deg)",
          "meets bound", "real-time factor"],
         rows,
-        note="Predicted (Drake simulation; the pointing error always on the true platform pose). Given: the paper's "
+        note="Predicted (Drake simulation; the pointing error always on the true platform pose). Roll, pitch, yaw: "
+             "the largest error of each rotation; max: the largest of the three components; boresight: the angle "
+             "between the commanded and the actual dish axis (the platform z axis), what the beam sees and what "
+             "the bound judges; final boresight: its mean over the last 0.2 s; polarization: the rotation about "
+             "the dish axis; final: the largest component at the last sample. Given: the paper's "
              "+-0.05 deg bound. Assumed: the `paper` maneuver (roll 5, pitch 10, yaw 10 deg, minimum-jerk in 2 s), "
              "the wind model (mean speed, Kaimal gusts, seed 0, aerodynamic coefficients), the sensors (noise, "
              "quantisation, latency), the actuators, the controller's 20 % heavy platform/payload model. The first "
@@ -188,7 +194,8 @@ def _budget_table(budgets, bound) -> Table:
     names = list(budgets)
     cols = ["contribution", "how it is obtained"]
     for n in names:
-        cols += [f"{n} max (deg)", f"{n} RMS (deg)", f"{n} linear max (deg)", f"{n} linear RMS (deg)"]
+        cols += [f"{n} max (deg)", f"{n} RMS (deg)", f"{n} linear max (deg)", f"{n} linear RMS (deg)",
+                 f"{n} boresight max (deg)", f"{n} boresight RMS (deg)"]
     first = budgets[names[0]]
     rows = []
     for k, c in enumerate(first.contributions):
@@ -197,25 +204,29 @@ def _budget_table(budgets, bound) -> Table:
         r = [c.label, "; ".join(how)]
         for n in names:
             d = budgets[n].contributions[k]
-            r += [d.max_deg, d.rms_deg, d.linear_max_deg, d.linear_rms_deg]
+            r += [d.max_deg, d.rms_deg, d.linear_max_deg, d.linear_rms_deg, d.boresight_max_deg, d.boresight_rms_deg]
         rows.append(r)
 
-    def comb(label, how, get):
+    def comb(label, how, get, beam=lambda b: (math.nan, math.nan)):
         r = [label, how]
         for n in names:
             mx, rms = get(budgets[n])
-            r += [mx, rms, math.nan, math.nan]
+            r += [mx, rms, math.nan, math.nan, *beam(budgets[n])]
         rows.append(r)
 
-    comb("sum of the five maxima", "a bound (peaks aligned)", lambda b: (b.sum_of_max_deg, math.nan))
+    nan = math.nan
+    comb("sum of the five maxima", "a bound (peaks aligned)", lambda b: (b.sum_of_max_deg, nan),
+         lambda b: (b.sum_of_boresight_max_deg, nan))
     comb("root sum of squares", "of the maxima; of the RMS values (independent contributions)",
-         lambda b: (b.rss_of_max_deg, b.rss_of_rms_deg))
-    comb("no-wind run + linear wind", "the envelope's superposition at this wind", lambda b: (b.predicted_max_deg,
-                                                                                           math.nan))
+         lambda b: (b.rss_of_max_deg, b.rss_of_rms_deg), lambda b: (b.rss_of_boresight_max_deg, nan))
+    comb("no-wind run + linear wind", "the envelope's superposition at this wind", lambda b: (b.predicted_max_deg, nan),
+         lambda b: (b.predicted_boresight_max_deg, nan))
     comb("wind term: simulation minus linear", "largest gap between the two signals (time in the note)",
-         lambda b: (b.wind_interaction_max_deg, math.nan))
-    comb("measured total", "the requirement run (simulation)", lambda b: (b.measured_max_deg, b.measured_rms_deg))
-    comb("requirement (given)", "the paper's bound", lambda b: (bound, math.nan))
+         lambda b: (b.wind_interaction_max_deg, nan))
+    comb("measured total", "the requirement run (simulation)", lambda b: (b.measured_max_deg, b.measured_rms_deg),
+         lambda b: (b.measured_boresight_max_deg, b.measured_boresight_rms_deg))
+    comb("requirement (given)", "the paper's bound, judged at the beam (boresight)", lambda b: (nan, nan),
+         lambda b: (bound, nan))
     F = first.setup.stiffness_factor
     gaps = "; ".join(f"t = {b.wind_interaction_time_s:.3g} s ({n})" for n, b in budgets.items())
     early = all(b.wind_interaction_time_s < 0.15 * b.time_s[-1] for b in budgets.values())
@@ -237,7 +248,10 @@ def _budget_table(budgets, bound) -> Table:
              f"linear wind terms differ most at {gaps}" + (
                  ": early in the move, where the actuators start from rest and their Coulomb friction (left out of "
                  "the linear loop) is in its stiction band (measured once for paper_calibrated: without friction the "
-                 "gap falls to 0.3 % of the peak)." if early else ".") + " Assumed: as in the tracking table.",
+                 "gap falls to 0.3 % of the peak)." if early else ".")
+             + " Boresight columns: each line's roll/pitch/yaw signal mapped to the small-angle boresight error "
+               "vector along the commanded path (linear, so the lines still add up); the measured total is the "
+               "run's own boresight error, which the bound judges. Assumed: as in the tracking table.",
         digits=3)
 
 
@@ -253,24 +267,31 @@ def _envelope_tables(envelopes, loops, path, bound):
         rho, ones = path[(name, ctrl)].stability()
         stable = (f"yes (max abs(z) {rho:.4f}" + (f"; {ones} undriven integrator states at z = 1)" if ones else ")")
                   if rho < 1 else f"no (max abs(z) {rho:.4f})")
-        rows.append([name, ctrl, stable, *env.max_error_deg[idx], env.steady_error_deg[idx[4]],
+        beam = getattr(env, "max_boresight_error_deg", None)
+        beam = np.full(env.speeds_m_s.shape, math.nan) if beam is None else beam
+        rows.append([name, ctrl, stable, *beam[idx], *env.max_error_deg[idx], env.steady_error_deg[idx[4]],
                      env.gust_rms_deg[idx[4]], where])
         for v in env.validation:
             vrows.append([name, ctrl, v["speed_m_s"], v["simulated_max_deg"], v["predicted_max_deg"],
-                          v["difference_percent"], v["simulated_wind_max_deg"], v["linear_wind_max_deg"]])
+                          v["difference_percent"], v["simulated_wind_max_deg"], v["linear_wind_max_deg"],
+                          v.get("simulated_boresight_max_deg", math.nan),
+                          v.get("predicted_boresight_max_deg", math.nan)])
     for name in dict.fromkeys(n for n, _ in envelopes):  # in study order (a set would follow the string hash)
         for law in OTHER_LAWS:
             e = loops.get(name, {}).get(law)
             if e is not None and not e["stable"]:
-                rows.append([name, law, f"no (max abs(z) {e['max_abs_z']:.4f})", *[math.nan] * len(TABLE_SPEEDS),
+                rows.append([name, law, f"no (max abs(z) {e['max_abs_z']:.4f})", *[math.nan] * (2 * len(TABLE_SPEEDS)),
                              math.nan, math.nan,
                              "everywhere: the loop is unstable (not simulated)"])
-    cols = ["scenario", "controller", "stable", *[f"max at {v:g} m/s (deg)" for v in TABLE_SPEEDS],
+    cols = ["scenario", "controller", "stable", *[f"max boresight at {v:g} m/s (deg)" for v in TABLE_SPEEDS],
+            *[f"max at {v:g} m/s (deg)" for v in TABLE_SPEEDS],
             "steady error at 20 m/s, hold (deg)", "gust RMS at 20 m/s, stationary (deg)",
             f"reaches {bound:g} deg at"]
     env_t = Table("operating_envelope", "Operating envelope: maximum pointing error of the paper maneuver against "
                   "the mean wind speed (model x1.2, sensor noise)", cols, rows,
-                  note="Predicted by superposition: the simulated run without wind plus the linear loop's response to "
+                  note="Boresight: the angle between the commanded and the actual dish axis (what the bound judges; "
+                       "'reaches' is read on it); max: the largest roll/pitch/yaw component. "
+                       "Predicted by superposition: the simulated run without wind plus the linear loop's response to "
                        "the wind model's wrench at each speed (mean wind scaling with V^2, the same seeded gusts; the "
                        "loop frozen along the maneuver). Steady error: the mean wind's error left while holding the "
                        "final pose (linear, after 4 s). Gust RMS: stationary, from the loop's frequency response and "
@@ -279,7 +300,8 @@ def _envelope_tables(envelopes, loops, path, bound):
                   digits=3)
     val_t = Table("envelope_validation", "Operating envelope: time simulations against the superposition",
                   ["scenario", "controller", "wind (m/s)", "simulated max (deg)", "predicted max (deg)",
-                   "difference (%)", "simulated wind term max (deg)", "linear wind term max (deg)"], vrows,
+                   "difference (%)", "simulated wind term max (deg)", "linear wind term max (deg)",
+                   "simulated boresight max (deg)", "predicted boresight max (deg)"], vrows,
                   note="Simulated wind term: the run minus the same run without wind (same seeds).", digits=4)
     return env_t, val_t
 
@@ -348,6 +370,7 @@ def study_control(opt) -> Section:
             "operating_envelope": plots.plot_envelope(list(envelopes.values()), BOUND)}
     text = _text(runs, budgets, envelopes, loops, BOUND, setup)
     summary = {"max_tracking_error_deg": {f"{r[0]}: {r[2]}": r[7] for r in tracking.rows if np.isfinite(r[7])},
+               "max_boresight_error_deg": {f"{r[0]}: {r[2]}": r[8] for r in tracking.rows if np.isfinite(r[8])},
                "budget": {n: b.summary() for n, b in budgets.items()},
                "envelope": {f"{n}: {c}": e.summary() for (n, c), e in envelopes.items()},
                "loop": loops, "simulation_wall_time_s": {k: r.wall_time_s for k, r in runs.items()}}
@@ -361,8 +384,9 @@ def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
              f"as feed-forward, task-space integral action, integral force feedback) on the series-elastic legs, "
              f"reading only its sensors, flies the {man} maneuver (assumed) in a {w:g} m/s wind (assumed model) with "
              f"the controller's platform/payload model {100 * (setup.model_scale - 1):.0f} % heavy and sensor noise "
-             f"with a maximum pointing error of "]
-    parts.append(", ".join(f"{b.measured_max_deg:.2g} deg ({n})" for n, b in budgets.items()))
+             f"with a maximum boresight error (the angle between the commanded and the actual dish axis) of "]
+    parts.append(", ".join(f"{b.measured_boresight_max_deg:.2g} deg ({n}; largest roll/pitch/yaw component "
+                           f"{b.measured_max_deg:.2g} deg)" for n, b in budgets.items()))
     parts.append(f", against the paper's +-{bound:g} deg (given). ")
     for n, b in budgets.items():
         big = sorted(b.chain, key=lambda c: -c.max_deg)[:2]
@@ -388,7 +412,8 @@ def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
     for (n, c), env in envelopes.items():
         ex = env.exceeds_at_m_s
         v0, v1 = env.speeds_m_s[0], env.speeds_m_s[-1]
-        parts.append(f"Envelope, {n}, {c}: {env.max_error_deg[0]:.3g} deg at {v0:g} m/s, {env.max_error_deg[-1]:.3g} "
+        e_v = env.max_boresight_error_deg if env.max_boresight_error_deg is not None else env.max_error_deg
+        parts.append(f"Envelope, {n}, {c}: boresight {e_v[0]:.3g} deg at {v0:g} m/s, {e_v[-1]:.3g} "
                      f"deg at {v1:g} m/s; " + (
                          "above the bound already without wind. " if ex is not None and ex <= v0 else
                          f"the bound is reached at {ex:.3g} m/s. " if ex is not None else

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from antenna_drake.paper.band_studies import study_control_uncertainty, study_hypotheses, study_uncertainty
+from antenna_drake.paper.sizing_study import study_sizing
 from antenna_drake.paper.studies import (
     ReproduceOptions,
     study_calibration,
@@ -36,6 +37,7 @@ STUDIES = {
     "harmonic": study_harmonic,
     "uncertainty": study_uncertainty,
     "control": study_control,
+    "sizing": study_sizing,
 }
 # Studies run only when named with --only (minutes on a 2-core machine).
 OPTIONAL_STUDIES = {

@@ -186,14 +186,16 @@ def plot_envelope(envelopes, bound_deg: float | None = None):
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for env in envelopes:
-        (line,) = ax.semilogy(env.speeds_m_s, env.max_error_deg, lw=1.2,
+        beam = env.max_boresight_error_deg is not None  # the boresight error where known (the requirement's)
+        (line,) = ax.semilogy(env.speeds_m_s, env.max_boresight_error_deg if beam else env.max_error_deg, lw=1.2,
                               label=f"{env.scenario_name}, {env.controller}")
         for v in env.validation:
-            ax.semilogy(v["speed_m_s"], v["simulated_max_deg"], "o", color=line.get_color(), ms=5)
+            ax.semilogy(v["speed_m_s"], v["simulated_boresight_max_deg" if beam else "simulated_max_deg"], "o",
+                        color=line.get_color(), ms=5)
     if bound_deg is not None:
         ax.axhline(bound_deg, color="k", ls="--", lw=0.8, label=f"requirement {bound_deg:g} deg")
     ax.set_xlabel("mean wind speed, m/s")
-    ax.set_ylabel("maximum pointing error over the maneuver, deg")
+    ax.set_ylabel("maximum boresight error over the maneuver, deg")
     ax.set_title("Operating envelope (lines: linear superposition; dots: time simulations)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)

@@ -1,5 +1,5 @@
 # Regulation at home for 3 s against a steady 20 m/s wind (no gusts), the default cascade controller with
-# task-space integral action. Requirement (issue 12): final_tracking_error_deg <= 0.005.
+# task-space integral action. Requirement: final_boresight_error_deg (mean over the last 0.2 s) <= 0.005 deg.
 #   antenna-drake simulate --config hold_wind20 --out run_hold --json
 scenario: paper_calibrated
 maneuver: hold

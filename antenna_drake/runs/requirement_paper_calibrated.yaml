@@ -1,6 +1,7 @@
 # The paper maneuver (roll 5, pitch 10, yaw 10 deg in 2 s, assumed profile) on the calibrated antenna in a
 # gusty 20 m/s wind, the controller's model of platform and payload 20 % heavy (model error), sensor noise on.
-# Requirement (issue 12): max_tracking_error_deg <= 0.05, the paper's bound.
+# Requirement: max_boresight_error_deg <= pointing_requirement_deg (the paper's 0.05 deg; with --frequency-ghz F
+# a tenth of the dish's beamwidth), judged at the beam; meets_requirement in the JSON.
 #   antenna-drake simulate --config requirement_paper_calibrated --out run_cal --json
 scenario: paper_calibrated
 maneuver: paper

@@ -13,6 +13,10 @@ one class plus one registration::
 
     register_metric("roll_twice", RollTwice)   # then metrics=["roll_twice"] or --metrics roll_twice
 
+A metric may declare limits a sample must keep, ``limits = (("my_force_n", "<=", "legs.force_limit_n"),)``
+(a column, ``<=`` or ``>=``, a numeric scenario field): the sweep's ``within_limits`` column is 0 where an
+``ok`` sample is beyond any declared limit (:func:`antenna_drake.sweep.chunks.within_limits`).
+
 Shipped metrics: ``kinematics`` (always), ``static_forces`` and
 ``dynamic_forces`` (closed-form Newton-Euler model), ``modal`` (first six
 frequencies; lowest closure mode with ``method="linearize"``), ``harmonic``
