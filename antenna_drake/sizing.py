@@ -19,10 +19,13 @@ extends the leg) and ``tension`` (``min_force_n < 0``: the leg pulls at some tim
 (``omega = v 2 pi gear_ratio / lead``; torque ``(F + m_r lddot + c v + F_c sign v) lead / (2 pi gear_ratio)``
 with the reflected rotor mass ``m_r`` and the screw friction of the scenario's ``actuator`` section in the
 closed form; the logged nut force plus the Coulomb friction it includes in a closed-loop run). Margins are
-*limit over used*: ``force_margin = limit / peak_force_n`` (with a speed-dependent force limit, the smallest
-``limit(v) / |F|`` over the samples), ``speed_margin = speed_limit / peak_speed``, ``stroke_margin`` the
+*limit over used*: ``force_margin = limit / peak_force_n`` (with the drive's torque-speed envelope,
+:mod:`antenna_drake.drive_envelope`, the smallest ``F_available(v) / |F|`` over the samples, the force
+available in the direction of ``F`` at the sample's nut speed), ``speed_margin = speed_limit / peak_speed``, ``stroke_margin`` the
 smaller of ``(length_max - l_0) / (stroke_max - l_0)`` and ``(l_0 - length_min) / (l_0 - stroke_min)``
-about the initial length ``l_0``; ``ok`` when every margin is at least 1. ``within_limits`` marks every
+about the initial length ``l_0``; ``ok`` when these three margins are at least 1. ``rms_force_margin`` is the
+drive's rated (continuous) force over ``rms_force_n``, a thermal figure to judge over a representative duty
+cycle (not part of ``ok``). ``within_limits`` marks every
 sample (all legs inside their force, speed and stroke limits).
 
 Loads (:func:`apply_load`): ``added_load_kg`` *adds* a rigid block to the scenario's payload,
@@ -46,7 +49,7 @@ from antenna_drake.scenario import Scenario
 #: Keys of one leg's row, in table order.
 LEG_KEYS = ("leg", "peak_force_n", "rms_force_n", "min_force_n", "max_force_n", "tension", "peak_speed_m_s",
             "stroke_min_m", "stroke_max_m", "peak_power_w", "rms_power_w", "motor_peak_torque_n_m",
-            "motor_peak_speed_rpm", "force_margin", "speed_margin", "stroke_margin", "ok")
+            "motor_peak_speed_rpm", "force_margin", "speed_margin", "stroke_margin", "ok", "rms_force_margin")
 #: The paper's load case, kg ("10 t").
 PAPER_LOAD_KG = 10000.0
 
@@ -118,7 +121,7 @@ def ten_tonne_reading(load: LoadDefinition) -> str:
 class ActuatorLimits:
     """A leg's limits and transmission, from the scenario (``legs`` and ``actuator`` sections)."""
 
-    # Largest |force| of the drive, N (at standstill when a drive envelope is given).
+    # Largest |force| of the drive, N (its peak force at standstill: the drive envelope's, at most the leg's limit).
     force_limit_n: float
     # Largest nut speed of the drive, m/s.
     speed_limit_m_s: float
@@ -134,47 +137,53 @@ class ActuatorLimits:
     # Screw friction at the nut: viscous (N s/m) and Coulomb (N).
     viscous_friction_n_s_per_m: float
     coulomb_friction_n: float
-    # The drive's force limit (N) at a nut speed (m/s), vectorised; None: the constant force_limit_n.
-    envelope: Callable[[np.ndarray], np.ndarray] | None = dataclasses.field(default=None, compare=False, repr=False)
+    # The drive's rated (continuous) force at the nut, N (its peak force when no rated torque is given).
+    rated_force_n: float = math.inf
+    # The drive's envelope (antenna_drake.drive_envelope): "force_limit" (constant) or "torque_speed".
+    force_limit_source: str = "force_limit"
+    # (F_min, F_max) in N at signed nut speeds (m/s), vectorised; None: -+force_limit_n at every speed.
+    envelope: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = dataclasses.field(
+        default=None, compare=False, repr=False)
 
-    @property
-    def force_limit_source(self) -> str:
-        return "constant" if self.envelope is None else "the drive's torque-speed envelope"
-
-    def force_limit_at(self, speed_m_s) -> np.ndarray:
-        """The drive's force limit (N) at nut speeds ``speed_m_s`` (any shape)."""
-        v = np.abs(np.asarray(speed_m_s, float))
+    def force_range_at(self, speed_m_s) -> tuple[np.ndarray, np.ndarray]:
+        """(F_min, F_max), N: the forces the drive can give at signed nut speeds ``speed_m_s`` (any shape)."""
+        v = np.asarray(speed_m_s, float)
         if self.envelope is None:
-            return np.full(v.shape, self.force_limit_n)
-        return np.broadcast_to(np.asarray(self.envelope(v), float), v.shape)
+            return np.full(v.shape, -self.force_limit_n), np.full(v.shape, self.force_limit_n)
+        lo, hi = self.envelope(v)
+        return np.broadcast_to(lo, v.shape), np.broadcast_to(hi, v.shape)
+
+    def force_margin(self, force_n, speed_m_s) -> np.ndarray:
+        """Per sample, the available force in the direction of ``force_n`` over its size (limit over used; inf
+        where the force is 0), same shape."""
+        F = np.asarray(force_n, float)
+        lo, hi = self.force_range_at(speed_m_s)
+        avail = np.where(F >= 0, hi, -lo)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(F != 0, avail / np.abs(F), np.inf)
 
     def to_dict(self) -> dict:
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "envelope"}
         d["home_length_m"] = list(self.home_length_m)
-        d["force_limit_source"] = self.force_limit_source
         return d
 
 
 def actuator_limits(scenario: Scenario) -> ActuatorLimits:
-    """The leg limits of ``scenario`` (with the drive's torque-speed envelope where the actuator module has one)."""
+    """The leg limits of ``scenario``, with its drive's torque-speed envelope
+    (:func:`antenna_drake.drive_envelope.drive_envelope`; ``actuator.drive_envelope``)."""
+    from antenna_drake import drive_envelope as de
+
     g = scenario.geometry()
     a = scenario.actuator
-    return ActuatorLimits(float(scenario.legs.force_limit_n), float(a.speed_limit_m_s),
+    F_lim = float(scenario.legs.force_limit_n)
+    kind = str(getattr(a, "drive_envelope", "force_limit"))
+    envelope = None if kind == "force_limit" else (lambda v: de.drive_envelope(a, F_lim, v))
+    return ActuatorLimits(float(de.peak_force_n(a, F_lim)), float(a.speed_limit_m_s),
                           float(scenario.legs.length_min_m), float(scenario.legs.length_max_m),
                           tuple(float(x) for x in kin.leg_lengths(g, g.home_pose)),
                           float(a.transmission_rad_per_m), float(a.reflected_mass_kg),
-                          float(a.viscous_friction_n_s_per_m), float(a.coulomb_friction_n), _drive_envelope(scenario))
-
-
-def _drive_envelope(scenario: Scenario):
-    """``f(speed) -> force limit`` from :mod:`antenna_drake.control.actuators` when it defines
-    ``drive_force_limit_n(scenario, speed_m_s)`` (the drive's torque-speed envelope); None otherwise."""
-    import importlib
-
-    fn = getattr(importlib.import_module("antenna_drake.control.actuators"), "drive_force_limit_n", None)
-    if fn is None:
-        return None
-    return lambda v: fn(scenario, v)
+                          float(a.viscous_friction_n_s_per_m), float(a.coulomb_friction_n),
+                          float(de.rated_force_n(a, F_lim)), kind, envelope)
 
 
 @dataclasses.dataclass
@@ -207,7 +216,8 @@ class SizingResult:
     def sample_within_limits(self) -> np.ndarray:
         """(N,) True where every leg is inside its force (at its speed), speed and stroke limits."""
         lim = self.limits
-        f_ok = np.abs(self.force_n) <= lim.force_limit_at(self.speed_m_s)
+        lo, hi = lim.force_range_at(self.speed_m_s)
+        f_ok = (self.force_n >= lo) & (self.force_n <= hi)
         v_ok = np.abs(self.speed_m_s) <= lim.speed_limit_m_s
         l_ok = (self.length_m >= lim.length_min_m) & (self.length_m <= lim.length_max_m)
         return np.all(f_ok & v_ok & l_ok, axis=1)
@@ -217,8 +227,7 @@ class SizingResult:
         lim = self.limits
         F, v, L, P = self.force_n, self.speed_m_s, self.length_m, self.power_w
         absF, absv = np.abs(F), np.abs(v)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f_margin = np.min(np.where(absF > 0, lim.force_limit_at(v) / absF, np.inf), axis=0)
+        f_margin = np.min(lim.force_margin(F, v), axis=0)
         rows = []
         for i in range(F.shape[1]):
             l0 = lim.home_length_m[i]
@@ -244,6 +253,8 @@ class SizingResult:
                 "speed_margin": lim.speed_limit_m_s / peak_v if peak_v > 0 else math.inf,
                 "stroke_margin": float(stroke_margin),
             }
+            rms = row["rms_force_n"]
+            row["rms_force_margin"] = lim.rated_force_n / rms if rms > 0 else math.inf
             row["ok"] = bool(min(row["force_margin"], row["speed_margin"], row["stroke_margin"]) >= 1.0
                              and lim.length_min_m <= row["stroke_min_m"] and row["stroke_max_m"] <= lim.length_max_m)
             rows.append(row)
@@ -440,7 +451,7 @@ def format_sizing(results, load: LoadDefinition | None = None) -> str:
     for r in results:
         lim = r.limits
         lines.append(f"{r.source} ({r.what}, scenario {r.scenario_name}): {r.note}")
-        lines.append(f"  limits: force {lim.force_limit_n:g} N ({lim.force_limit_source}), speed "
+        lines.append(f"  limits: force {lim.force_limit_n:g} N (drive envelope {lim.force_limit_source}), speed "
                      f"{lim.speed_limit_m_s:g} m/s, stroke [{lim.length_min_m:g}, {lim.length_max_m:g}] m")
         lines.append("  leg  peak F (N)  RMS F (N)   min F (N) tension  peak v (m/s)  stroke (m)       "
                      "peak P (W)  motor T (N m)  motor rpm  F/V/stroke margin  ok")

@@ -180,3 +180,27 @@ def test_report_section_sizes_the_three_readings_of_ten_tonnes():
     direct = sizing.size_maneuver(load_scenario("paper_10t"), "paper", samples=401).to_dict()
     assert whole[4] == pytest.approx(direct["peak_force_n"], rel=1e-12)
     assert "whole payload" in sec.text and "10 t" in sec.text
+
+
+def test_force_margin_follows_the_drives_torque_speed_envelope():
+    """With a torque-speed envelope the margin is the force available at each sample's speed, in the direction of
+    the force, over the force used (checked against antenna_drake.drive_envelope directly)."""
+    from antenna_drake.drive_envelope import drive_envelope
+
+    # corner and no-load speeds within the paper slew's nut speeds (0.12 m/s = 373 rpm at 20 mm lead)
+    s = load_scenario("paper_10t", ["actuator.drive_envelope=torque_speed", "actuator.motor_peak_torque_n_m=150",
+                                    "actuator.motor_rated_torque_n_m=60", "actuator.motor_corner_speed_rpm=200",
+                                    "actuator.motor_no_load_speed_rpm=500"])
+    r = sizing.size_maneuver(s, "paper", samples=801)
+    lo, hi = drive_envelope(s.actuator, s.legs.force_limit_n, r.speed_m_s)
+    F = r.force_n
+    expect = np.where(F >= 0, hi, -lo) / np.abs(F)
+    flat = sizing.size_maneuver(load_scenario("paper_10t"), "paper", samples=801)
+    for row, row_flat in zip(r.legs(), flat.legs()):
+        i = row["leg"] - 1
+        assert row["force_margin"] == pytest.approx(expect[:, i].min(), rel=1e-12)
+        assert row["force_margin"] < row_flat["force_margin"]  # less force available at speed
+        assert row["rms_force_margin"] == pytest.approx(60.0 * s.actuator.transmission_rad_per_m / row["rms_force_n"])
+    assert r.limits.force_limit_source == "torque_speed" and flat.limits.force_limit_source == "force_limit"
+    inside = np.all((F >= lo) & (F <= hi) & (np.abs(r.speed_m_s) <= s.actuator.speed_limit_m_s), axis=1)
+    np.testing.assert_array_equal(r.sample_within_limits(), inside)

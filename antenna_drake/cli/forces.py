@@ -1,6 +1,7 @@
 """``antenna-drake forces``: maximum actuator forces over a roll or pitch swing (paper Table 2).
 
-Every sample is judged against the scenario's actuator limits (force ``legs.force_limit_n``, nut speed
+Every sample is judged against the scenario's actuator limits (force ``legs.force_limit_n``, or the drive's
+torque-speed envelope at the sample's speed where ``actuator.drive_envelope`` is ``torque_speed``, nut speed
 ``actuator.speed_limit_m_s`` against the leg length rate, stroke ``legs.length_min_m``/``length_max_m``):
 the JSON gives ``samples_beyond_limits`` (a count), ``within_limits`` (every sample inside) and the legs
 beyond a limit; ``--out FILE.csv`` writes the samples with a ``within_limits`` column.
@@ -141,16 +142,21 @@ def _limits(scenario, result):
     import numpy as np
 
     from antenna_drake import kinematics as kin
+    from antenna_drake.sizing import actuator_limits
 
     speed = kin.leg_rates(scenario.geometry(), result.X, result.V).length_rates
     L = kin.leg_lengths(scenario.geometry(), result.X)
-    f_lim, v_lim = float(scenario.legs.force_limit_n), float(scenario.actuator.speed_limit_m_s)
-    ok_leg = ((np.abs(result.tau_n) <= f_lim) & (np.abs(speed) <= v_lim)
+    lim = actuator_limits(scenario)  # the drive's force range at each speed (its torque-speed envelope)
+    lo, hi = lim.force_range_at(speed)
+    f_lim, v_lim = lim.force_limit_n, lim.speed_limit_m_s
+    F = result.tau_n
+    ok_leg = ((F >= lo) & (F <= hi) & (np.abs(speed) <= v_lim)
               & (L >= scenario.legs.length_min_m) & (L <= scenario.legs.length_max_m))
     inside = np.all(ok_leg, axis=1)
     out = np.flatnonzero(~inside)
     return speed, inside, {
-        "force_limit_n": f_lim, "speed_limit_m_s": v_lim, "within_limits": bool(inside.all()),
+        "force_limit_n": f_lim, "speed_limit_m_s": v_lim, "drive_envelope": lim.force_limit_source,
+        "within_limits": bool(inside.all()),
         "samples_beyond_limits": int(out.size), "num_samples": int(inside.size),
         "legs_beyond_limits": [int(i) + 1 for i in np.flatnonzero(~ok_leg.all(axis=0))],
         "first_time_beyond_limits_s": float(result.t_s[out[0]]) if out.size else None,

@@ -10,8 +10,8 @@ from antenna_drake.plots.forces import LEG_STYLES
 def plot_sizing(result):
     """Four panels for one :class:`antenna_drake.sizing.SizingResult`; returns the figure.
 
-    Force (kN) with the drive's force limit (dashed; the envelope at each sample's speed where the drive has
-    one), nut speed (m/s) with +- the speed limit, leg length (m) with the stroke ends, and power ``F v`` (kW).
+    Force (kN) with the drive's force limits (dashed; with a torque-speed envelope the tightest over the legs
+    at each sample's speeds), nut speed (m/s) with +- the speed limit, leg length (m) with the stroke ends, and power ``F v`` (kW).
     Samples beyond a limit are marked on the time axis of the force panel.
     """
     import matplotlib.pyplot as plt
@@ -26,9 +26,10 @@ def plot_sizing(result):
         axes[1].plot(t, r.speed_m_s[:, i], **kw)
         axes[2].plot(t, r.length_m[:, i], **kw)
         axes[3].plot(t, r.power_w[:, i] / 1e3, **kw)
-    f_lim = lim.force_limit_at(r.speed_m_s).min(axis=1) / 1e3
+    lo, hi = lim.force_range_at(r.speed_m_s)
+    axes[0].plot(t, hi.min(axis=1) / 1e3, color="k", ls="--", lw=1.0, label="force limit")
+    axes[0].plot(t, lo.max(axis=1) / 1e3, color="k", ls="--", lw=1.0)
     for sgn in (1.0, -1.0):
-        axes[0].plot(t, sgn * f_lim, color="k", ls="--", lw=1.0, label="force limit" if sgn > 0 else None)
         axes[1].axhline(sgn * lim.speed_limit_m_s, color="k", ls="--", lw=1.0,
                         label="speed limit" if sgn > 0 else None)
     axes[0].axhline(0.0, color="0.5", lw=0.6)  # below zero: the leg pulls (tension)
