@@ -114,6 +114,7 @@ def test_load_definitions_are_named_and_exclusive():
         sizing.apply_load(s, added_load_kg=1.0, load_kg=1.0)
 
 
+@pytest.mark.slow
 def test_cli_size_closed_form_and_bad_input(tmp_path, capsys):
     from antenna_drake.cli import main
 
@@ -133,6 +134,7 @@ def test_cli_size_closed_form_and_bad_input(tmp_path, capsys):
         assert all(w in err for w in words) and len(err.strip().splitlines()) == 1, err
 
 
+@pytest.mark.slow
 def test_cli_size_of_a_run_folder_reads_its_logs_npz_or_csv(tmp_path, capsys):
     from antenna_drake.cli import main
 
@@ -165,6 +167,7 @@ def test_cli_size_of_a_run_folder_reads_its_logs_npz_or_csv(tmp_path, capsys):
         assert a["peak_power_w"] == pytest.approx(b["peak_power_w"], rel=1e-7)
 
 
+@pytest.mark.slow
 def test_report_section_sizes_the_three_readings_of_ten_tonnes():
     from antenna_drake.paper.sizing_study import READINGS, study_sizing
     from antenna_drake.paper.studies import ReproduceOptions
