@@ -138,6 +138,7 @@ def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
                  "--model-error", "leg_stiffness=-0.1", "--model-error", "joint_position_m=5e-5"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["model_error"]["leg_stiffness"] == -0.1 and d["model_error"]["joint_position_m"] == 5e-5
+    assert d["limit_cycle"]["analysed"] is False  # 0.05 s: no settled window to look at
     meta = json.loads((out / "metadata.json").read_text())
     rerun_file = tmp_path / "rerun.yaml"
     rerun_file.write_text(meta["run_config_yaml"])

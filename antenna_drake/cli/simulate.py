@@ -408,7 +408,7 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
             "max_actuator_force_n", "max_commanded_force_n", "saturated", "wall_time_s", "real_time_factor",
             "max_tracking_error_rpy_deg", "final_tracking_error_rpy_deg", "simulated_time_s",
             "max_actuator_speed_m_s", "max_spring_deflection_m", "max_estimation_error_deg",
-            "bushing_stiffness_n_per_m", *POINTING_KEYS)
+            "bushing_stiffness_n_per_m", "saturated_fraction", "limit_cycle", *POINTING_KEYS)
     data = {k: s[k] for k in keys if k in s}
     wind = cfg.wind
     data.update({"scenario": scenario.name, "maneuver": maneuver.name, "leg_model": setup["leg_model"],

@@ -165,6 +165,18 @@ class ActuatorParams:
     coulomb_friction_n: float = 300.0
     # Speed below which Coulomb friction is smoothed (a linear ramp to +-coulomb_friction_n), m/s.
     coulomb_smoothing_speed_m_s: float = 1.0e-3
+    # Friction model of the drives (antenna_drake.control.actuators): "smoothed_coulomb" (the Coulomb force on
+    # a linear ramp below coulomb_smoothing_speed_m_s; no stiction) or "lugre" (LuGre: a bristle state, stiction
+    # and a Stribeck curve; it sticks). Viscous friction is the screw's in both.
+    friction_model: str = "smoothed_coulomb"
+    # Breakaway (static) friction force of the lugre model, N (at least coulomb_friction_n).
+    stiction_friction_n: float = 450.0
+    # Stribeck speed of the lugre model: the friction falls from stiction to Coulomb over about this speed, m/s.
+    stribeck_speed_m_s: float = 1.0e-3
+    # Bristle stiffness sigma_0 of the lugre model (the presliding stiffness at the nut), N/m.
+    bristle_stiffness_n_per_m: float = 5.0e6
+    # Bristle damping sigma_1 of the lugre model, N s/m.
+    bristle_damping_n_s_per_m: float = 1.0e4
     # Largest nut speed the drive allows, m/s.
     speed_limit_m_s: float = 0.25
     # Time constant of the drive's force (current) loop, a first-order lag, s.

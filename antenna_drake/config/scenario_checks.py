@@ -164,6 +164,18 @@ def _validate_actuator(a: ActuatorParams) -> None:
     v.nonnegative(a.coulomb_friction_n, f"{p}.coulomb_friction_n", "N", hi=MAX_FORCE_N, error=E)
     v.in_range(a.coulomb_smoothing_speed_m_s, f"{p}.coulomb_smoothing_speed_m_s", 1e-7, 1.0, "m/s", error=E)
     v.in_range(a.speed_limit_m_s, f"{p}.speed_limit_m_s", 1e-4, 100.0, "m/s", error=E)
+    v.choice(a.friction_model, f"{p}.friction_model", ("smoothed_coulomb", "lugre"), error=E)
+    v.nonnegative(a.stiction_friction_n, f"{p}.stiction_friction_n", "N", hi=MAX_FORCE_N, error=E)
+    v.in_range(a.stribeck_speed_m_s, f"{p}.stribeck_speed_m_s", 1e-7, 1.0, "m/s", error=E)
+    v.in_range(a.bristle_stiffness_n_per_m, f"{p}.bristle_stiffness_n_per_m", 1e2, MAX_STIFFNESS_N_PER_M, "N/m",
+               error=E)
+    v.nonnegative(a.bristle_damping_n_s_per_m, f"{p}.bristle_damping_n_s_per_m", "N s/m", hi=MAX_DAMPING_N_S_PER_M,
+                  error=E)
+    if a.friction_model == "lugre" and a.stiction_friction_n < a.coulomb_friction_n:
+        raise E(f"{p}.stiction_friction_n = {a.stiction_friction_n:g} N must be at least {p}.coulomb_friction_n = "
+                f"{a.coulomb_friction_n:g} N (breakaway above sliding friction)")
+    if a.friction_model == "lugre" and a.coulomb_friction_n <= 0:
+        raise E(f"{p}.coulomb_friction_n must be > 0 N for friction_model lugre (choose smoothed_coulomb for none)")
     v.choice(a.drive_envelope, f"{p}.drive_envelope", ("force_limit", "torque_speed"), error=E)
     v.in_range(a.motor_peak_torque_n_m, f"{p}.motor_peak_torque_n_m", 0.0, 1e6, "N m", error=E)
     v.in_range(a.motor_rated_torque_n_m, f"{p}.motor_rated_torque_n_m", 0.0, 1e6, "N m", error=E)

@@ -21,9 +21,31 @@ the rotor inertia reflected to the nut (``drake:rotor_inertia`` x
 velocity commands to it, and the health monitor stops a run whose nut speed
 exceeds it (``health.max_actuator_speed_factor``).
 
-Coulomb friction is smoothed below ``coulomb_smoothing_speed_m_s`` (a
-linear ramp) and left out of linear analyses (``coulomb=False``): at rest it
-is stiction, not a damper (the ramp would read as a stiff viscous damper).
+Friction (``actuator.friction_model``)
+--------------------------------------
+``smoothed_coulomb``
+    ``-F_c sat(v / v_s)`` from a MatrixGain and a Saturation (``v_s`` =
+    ``coulomb_smoothing_speed_m_s``). It never sticks: below ``v_s`` it is a
+    damper of ``F_c / v_s`` (3e5 N s/m with the shipped values). Linear
+    analyses leave it out (they see only the screw's viscous friction).
+``lugre``
+    The LuGre model (Canudas de Wit et al., 1995) per nut, a
+    SymbolicVectorSystem (C++) with the bristle deflection z (m) as state::
+
+        g(v)  = F_c + (F_s - F_c) exp(-(v / v_st)^2)          Stribeck curve, N
+        dz/dt = v - sigma_0 |v| z / g(v)
+        F     = -(sigma_0 z + sigma_1 dz/dt)                  on the nut, N
+
+    (``F_s`` = ``stiction_friction_n``, ``v_st`` = ``stribeck_speed_m_s``,
+    ``sigma_0`` / ``sigma_1`` the bristle stiffness and damping; the viscous
+    part is the screw's joint damping). It sticks: below breakaway the nut
+    only deflects the bristles (presliding, ``F / sigma_0``); in steady sliding
+    ``F = -g(v) sgn(v)``. Its small-signal equivalent at rest (z = 0, v = 0) is a
+    spring ``sigma_0`` in parallel with a damper ``sigma_1`` to ground
+    (``dz/dt = v``, ``F = -(sigma_0 z + sigma_1 v)``), which linear analyses
+    include (:func:`lugre_small_signal`). In sliding, ``dz/dt`` relaxes at
+    ``sigma_0 |v| / g(v)`` (1/s): an explicit integrator needs steps below
+    ``2 g / (sigma_0 |v|)`` (0.48 ms at 0.25 m/s with the shipped values).
 """
 
 from __future__ import annotations
@@ -32,7 +54,16 @@ import dataclasses
 from typing import Any
 
 import numpy as np
-from pydrake.systems.primitives import Adder, AffineSystem, FirstOrderLowPassFilter, MatrixGain, Multiplexer, Saturation
+from pydrake.systems.primitives import (
+    Adder,
+    AffineSystem,
+    FirstOrderLowPassFilter,
+    LinearSystem,
+    MatrixGain,
+    Multiplexer,
+    Saturation,
+    SymbolicVectorSystem,
+)
 
 from antenna_drake import kinematics as kin
 from antenna_drake.drive_envelope import affine_line, drive_envelope  # noqa: F401 (drive_envelope: re-exported)
@@ -93,10 +124,104 @@ def _add_torque_speed_envelope(builder, ap, command, systems: dict):
     return out.get_output_port()
 
 
-def add_actuator_drive(builder, ap, *, coulomb: bool = True) -> DriveHandles:
+FRICTION_MODELS = ("smoothed_coulomb", "lugre")
+
+
+def drive_force_limit_n(scenario, speed_m_s) -> np.ndarray:
+    """The drive's force limit (N) in the direction of motion at nut speeds ``|speed_m_s|``: ``F_max(|v|)`` of
+    :func:`antenna_drake.drive_envelope.drive_envelope` (the constant ``legs.force_limit_n`` for the force_limit
+    envelope). For sizing: against the motion the drive has its full peak force."""
+    return drive_envelope(scenario.actuator, float(scenario.legs.force_limit_n), np.abs(np.asarray(speed_m_s, float)))[1]
+
+
+def lugre_small_signal(actuator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C, D) per drive, 6 at once: the LuGre friction linearised at rest (z = 0, v = 0).
+
+    State the bristle deflection in micrometres (as :func:`lugre_system`), input the nut speed v (m/s), output
+    the friction force on the nut (N): ``dz/dt = v``, ``F = -sigma_0 z - sigma_1 v``.
+    """
+    n = kin.NUM_LEGS
+    s0, s1 = float(actuator.bristle_stiffness_n_per_m), float(actuator.bristle_damping_n_s_per_m)
+    return np.zeros((n, n)), BRISTLE_STATE_SCALE * np.eye(n), -s0 / BRISTLE_STATE_SCALE * np.eye(n), -s1 * np.eye(n)
+
+
+#: The bristle state is held in micrometres (z_state = 1e6 z): Drake's error control weighs every misc state
+#: alike, and deflections of 1e-5 m would be lost under its tolerances.
+BRISTLE_STATE_SCALE = 1.0e6
+
+
+def lugre_system(actuator) -> SymbolicVectorSystem:
+    """The LuGre friction of the six nuts (module docstring): input the nut speeds (6, m/s), state the bristle
+    deflections (6, um), output the friction forces on the nuts (6, N)."""
+    from pydrake.symbolic import MakeVectorContinuousVariable
+    from pydrake.symbolic import abs as sym_abs
+    from pydrake.symbolic import exp as sym_exp
+
+    n, c = kin.NUM_LEGS, BRISTLE_STATE_SCALE
+    w = MakeVectorContinuousVariable(n, "z_um")
+    v = MakeVectorContinuousVariable(n, "v")
+    fc, fs = float(actuator.coulomb_friction_n), float(actuator.stiction_friction_n)
+    vst, s0, s1 = float(actuator.stribeck_speed_m_s), float(actuator.bristle_stiffness_n_per_m), \
+        float(actuator.bristle_damping_n_s_per_m)
+    # dz/dt = v - sigma_0 |v| z / g(v), in um/s
+    zdot = [v[i] - s0 * sym_abs(v[i]) * (w[i] / c) / (fc + (fs - fc) * sym_exp(-(v[i] / vst) ** 2)) for i in range(n)]
+    force = [-(s0 * (w[i] / c) + s1 * zdot[i]) for i in range(n)]
+    return SymbolicVectorSystem(state=w, input=v, dynamics=[c * zd for zd in zdot], output=force)
+
+
+def lugre_steady_force_n(actuator, speed_m_s) -> np.ndarray:
+    """The LuGre model's steady sliding friction on the nut at constant speed, N: ``-g(v) sgn(v)``."""
+    v = np.asarray(speed_m_s, float)
+    fc, fs, vst = actuator.coulomb_friction_n, actuator.stiction_friction_n, actuator.stribeck_speed_m_s
+    return -(fc + (fs - fc) * np.exp(-(v / vst) ** 2)) * np.sign(v)
+
+
+def _add_friction(builder, ap, drive_force, systems: dict, *, small_signal: bool):
+    """The drive force plus the nut friction of ``actuator.friction_model`` (module docstring)."""
+    a, n = ap.scenario.actuator, kin.NUM_LEGS
+    nq, nv = ap.plant.num_positions(), ap.plant.num_velocities()
+    S_v = selection_matrix(nq + ap.actuator_v_index, nq + nv)
+    if a.friction_model == "lugre":
+        speed = builder.AddSystem(MatrixGain(S_v))
+        speed.set_name("nut_speed")
+        if small_signal:
+            fr = builder.AddSystem(LinearSystem(*lugre_small_signal(a)))
+            fr.set_name("lugre_friction_small_signal")
+        else:
+            fr = builder.AddSystem(lugre_system(a))
+            fr.set_name("lugre_friction")
+        builder.Connect(ap.plant.get_state_output_port(), speed.get_input_port())
+        builder.Connect(speed.get_output_port(), fr.get_input_port(0))
+        friction = fr.get_output_port(0)
+        systems.update(nut_speed=speed, lugre_friction=fr)
+    else:
+        if small_signal:  # the ramp is left out of linear analyses (module docstring)
+            return drive_force
+        fc, vs = float(a.coulomb_friction_n), float(a.coulomb_smoothing_speed_m_s)
+        # -F_c sat(v / v_s): the nut velocities times -F_c / v_s, clipped at +-F_c.
+        gain = builder.AddSystem(MatrixGain(-fc / vs * S_v))
+        gain.set_name("coulomb_slope")
+        clip = builder.AddSystem(Saturation(np.full(n, -fc), np.full(n, fc)))
+        clip.set_name("coulomb_friction")
+        builder.Connect(ap.plant.get_state_output_port(), gain.get_input_port())
+        builder.Connect(gain.get_output_port(), clip.get_input_port())
+        friction = clip.get_output_port()
+        systems.update(coulomb_slope=gain, coulomb_friction=clip)
+    add = builder.AddSystem(Adder(2, n))
+    add.set_name("drive_plus_friction")
+    builder.Connect(drive_force, add.get_input_port(0))
+    builder.Connect(friction, add.get_input_port(1))
+    systems["adder"] = add
+    return add.get_output_port()
+
+
+def add_actuator_drive(builder, ap, *, coulomb: bool = True, small_signal_friction: bool = False) -> DriveHandles:
     """Add the drive chain of series-elastic plant ``ap`` to ``builder`` and connect it to the plant.
 
-    ``ap`` must be built with ``series_elastic=True`` inside ``builder``.
+    ``ap`` must be built with ``series_elastic=True`` inside ``builder``. ``coulomb``: include the nut
+    friction of ``actuator.friction_model`` (module docstring); ``small_signal_friction`` (with
+    ``coulomb=False``): its small-signal equivalent at rest instead, for linear analyses (the lugre model's
+    bristle spring and damper; nothing for smoothed_coulomb).
     """
     s = ap.scenario
     a = s.actuator
@@ -121,20 +246,8 @@ def add_actuator_drive(builder, ap, *, coulomb: bool = True) -> DriveHandles:
     builder.Connect(lag.get_output_port(), to_n.get_input_port())
     applied = to_n.get_output_port()
     if coulomb and a.coulomb_friction_n > 0:
-        nq, nv = ap.plant.num_positions(), ap.plant.num_velocities()
-        fc, vs = float(a.coulomb_friction_n), float(a.coulomb_smoothing_speed_m_s)
-        # -F_c sat(v / v_s): the nut velocities times -F_c / v_s, clipped at +-F_c.
-        gain = builder.AddSystem(MatrixGain(-fc / vs * selection_matrix(nq + ap.actuator_v_index, nq + nv)))
-        gain.set_name("coulomb_slope")
-        clip = builder.AddSystem(Saturation(np.full(n, -fc), np.full(n, fc)))
-        clip.set_name("coulomb_friction")
-        add = builder.AddSystem(Adder(2, n))
-        add.set_name("drive_plus_friction")
-        builder.Connect(ap.plant.get_state_output_port(), gain.get_input_port())
-        builder.Connect(gain.get_output_port(), clip.get_input_port())
-        builder.Connect(to_n.get_output_port(), add.get_input_port(0))
-        builder.Connect(clip.get_output_port(), add.get_input_port(1))
-        applied = add.get_output_port()
-        systems.update(coulomb_slope=gain, coulomb_friction=clip, adder=add)
+        applied = _add_friction(builder, ap, applied, systems, small_signal=False)
+    elif small_signal_friction and a.coulomb_friction_n > 0:
+        applied = _add_friction(builder, ap, applied, systems, small_signal=True)
     builder.Connect(applied, ap.plant.get_actuation_input_port())
     return DriveHandles(sat.get_input_port(), applied, to_n.get_output_port(), systems)

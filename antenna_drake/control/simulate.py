@@ -228,6 +228,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
     summary["mode"] = config.mode if config.resolved_simulator_config() is None else "custom"
     summary["model_error"] = config.model_error.as_dict()
+    from antenna_drake.control.limit_cycle import detect_limit_cycle
+
+    summary["limit_cycle"] = detect_limit_cycle(logs["time_s"], logs["rpy_error_rad"], maneuver.move_duration_s)
     result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure,
                               monitor.resolved_limits(), setup)
     if failure is not None:

@@ -30,6 +30,8 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     Inputs: 6 actuator forces (drive commands, or forces on the leg joints with locked actuators), then
     the wrench about C [F (N), n (N m)] in world. Outputs: encoders (motor-side lengths, m; the leg
     lengths with locked actuators), load-cell forces (N), platform pose (m, rad), leg lengths (m).
+    Drive friction enters as its small-signal equivalent at rest (the lugre model's bristle spring and damper;
+    the smoothed_coulomb model's ramp is left out: see :mod:`antenna_drake.control.actuators`).
     The model is built anew from ``ap.scenario`` (a Drake diagram with only C++ systems, so
     ``Linearize`` can convert it to AutoDiff); ``ap`` itself is not modified.
     """
@@ -51,7 +53,7 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     b.Connect(demux.get_output_port(1), to_gen_w.get_input_port())
     drive = None
     if se:
-        drive = add_actuator_drive(b, p_ap, coulomb=False)
+        drive = add_actuator_drive(b, p_ap, coulomb=False, small_signal_friction=True)
         b.Connect(demux.get_output_port(0), drive.command_input)
         b.Connect(to_gen_w.get_output_port(), plant.get_applied_generalized_force_input_port())
     else:  # forces on the leg joints through the generalized-force port (the actuation port clamps at the effort)
@@ -93,4 +95,6 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     names = list(plant.GetStateNames())
     if drive is not None:
         names += [f"drive_force_{i + 1}_kN" for i in range(_N)]
+        if "lugre_friction" in drive.systems:  # the LuGre bristles' small-signal states
+            names += [f"friction_bristle_{i + 1}_um" for i in range(_N)]
     return lin.A(), lin.B(), lin.C(), lin.D() + D, names
