@@ -84,6 +84,7 @@ def test_drake_drive_chain_clips_to_the_envelope_at_the_nut_speed():
         np.testing.assert_allclose(out, np.clip(np.clip(u, -6e4, 6e4), lo, hi), rtol=1e-12, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_a_run_saturates_on_the_envelope_and_is_not_aborted():
     """The paper maneuver asks about 0.12 m/s of the nuts; a drive whose voltage line ends at 0.11 m/s saturates
     (reported) and the nuts stay below its no-load speed; the run completes (the abort is for runaways)."""

@@ -176,6 +176,7 @@ def _identified_and_linear(friction_model):
     return sorted(zip(f, zeta), key=lambda p: p[1]), sorted(lin, key=lambda p: p[1])
 
 
+@pytest.mark.slow
 def test_pulse_identified_poles_match_the_linear_loop_with_lugre_friction():
     """Least-damped closed-loop poles identified from a simulated pulse (LuGre friction on) against the linear loop
     with its small-signal equivalent: frequency and damping ratio within 5 %."""
@@ -189,6 +190,7 @@ def test_pulse_identified_poles_match_the_linear_loop_with_lugre_friction():
         assert any(abs(f_i - f) <= 0.05 * f and abs(z_i - z) <= 0.05 * z for f, z in lin)
 
 
+@pytest.mark.slow
 def test_smoothed_coulomb_friction_is_left_out_of_the_linear_loop():
     """The smoothed ramp acts as a stiff damper at rest, which the linear analysis leaves out: the pulse shows a
     well-damped pole near 12 Hz that the linear loop does not have (the documented limitation)."""
@@ -215,6 +217,7 @@ def test_limit_cycle_detector_on_known_signals():
     assert not detect_limit_cycle(t[:500], cyc[:500], 0.3)["analysed"]  # too short a settled window
 
 
+@pytest.mark.slow
 def test_hold_reports_its_limit_cycle_figures():
     from antenna_drake.config.run import load_run_config
     from antenna_drake.control.simulate import simulate_run

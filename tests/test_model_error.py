@@ -94,6 +94,7 @@ def test_sensors_read_with_the_stated_scale_and_growth(cal):
     np.testing.assert_array_equal(wrong["imu_attitude"], exact["imu_attitude"])
 
 
+@pytest.mark.slow
 def test_hold_settles_where_the_models_kinematics_put_it(cal):
     """Joint positions and thermal growth the controller does not know: the integral drives its estimate
     (the model's forward kinematics of the encoder lengths) to the desired pose, so the true pose settles at
@@ -129,6 +130,7 @@ def test_model_scale_and_payload_mass_together_are_refused(tmp_path):
         load_run_config(p)
 
 
+@pytest.mark.slow
 def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
     from antenna_drake.cli import main
     from antenna_drake.control.simulate import simulate_run
