@@ -2,7 +2,8 @@
 # gusty 20 m/s wind, sensor noise on, and a controller told the mount wrong (model error): platform and payload
 # 20 % heavy, legs 10 % softer than the plant's, every joint centre 50 um off (seeded directions). The other
 # terms (thermal expansion, sensor scales, friction, reflected mass) are propagated by predict --study control.
-# Requirement: the boresight error (angle between commanded and actual dish axis) <= 0.05 deg, the paper's bound.
+# Requirement: the boresight error (angle between commanded and actual dish axis) <= 0.05 deg, the paper's bound
+# (pointing_requirement_deg; with --frequency-ghz F a tenth of the dish's beamwidth); meets_requirement in the JSON.
 #   antenna-drake simulate --config requirement_paper_calibrated --out run_cal --json
 scenario: paper_calibrated
 maneuver: paper
