@@ -15,8 +15,17 @@ Two leg models:
   source on a rigid leg, the first round's closed loop);
 * series-elastic legs (``series_elastic=True``, the closed loop): 30 degrees
   of freedom; per leg the actuated joint ``actuator_i`` moves the ball-screw
-  nut (rotor inertia reflected to it, viscous screw friction as damping) and
-  the spring joint ``leg_i`` joins the nut to the piston.
+  nut (rotor inertia reflected to it, viscous screw friction as damping), the
+  piston (upper link) slides on the nut on the free prismatic joint ``leg_i``,
+  and the leg's spring and damper (a ``LinearSpringDamper`` of the leg
+  stiffness and damping, free length the home length) join the nut to the
+  platform joint B_i. The bushing at B_i then carries only the leg's own
+  inertia and weight: the piston moves with the platform as in the rigid
+  loop, no spring sits in series with a bushing, and every mode of the plant
+  is the rigid mechanism's up to the bushing's small compliance
+  (``docs/leg_model.md``). ``q(leg_i)`` is the spring's extension (the piston
+  from the nut, equal to the spring's length change up to the bushing's axial
+  deflection).
 
 The six bushings at B_i close the loops. Generalized coordinates: the
 platform joint's q = [roll, pitch, yaw, x, y, z] and v = [w_WP_W, v_WC_W];
@@ -37,6 +46,7 @@ from pydrake.multibody.tree import (
     ForceElementIndex,
     JointIndex,
     LinearBushingRollPitchYaw,
+    LinearSpringDamper,
     PrismaticSpring,
     RotationalInertia,
     RpyFloatingJoint,
@@ -75,7 +85,7 @@ class AntennaPlant:
     payload_body: Any
     home_lengths_m: np.ndarray
     actuator_joints: list = dataclasses.field(default_factory=list)  # actuator_i (series-elastic only)
-    # Stiffness of the PrismaticSpring of each leg, N/m (the leg's, or its series-compensated value).
+    # Stiffness of each leg's spring element, N/m (the leg's: nothing is compensated).
     spring_stiffness_n_per_m: float = 0.0
 
     @property
@@ -224,9 +234,8 @@ class AntennaPlant:
 def series_spring_stiffness(leg_stiffness_n_per_m: float, bushing_stiffness_n_per_m: float) -> float:
     """Spring stiffness k_s with ``1/k_s + 1/k_b = 1/k``: spring and bushing in series are the leg (N/m).
 
-    The loads reach each leg along its axis (legs are two-force members but
-    for their own weight and inertia), where spring and bushing are in series.
-    Requires ``k_b > k``.
+    A formula for models that put a spring in series with a bushing (the
+    project's plants no longer do). Requires ``k_b > k``.
     """
     k, kb = float(leg_stiffness_n_per_m), float(bushing_stiffness_n_per_m)
     if not kb > 1.01 * k:
@@ -300,13 +309,11 @@ def build_plant(
         (``AddMultibodyPlantSceneGraph``); otherwise a bare plant is made.
     leg_springs : with locked actuators, add a ``PrismaticSpring`` of
         ``legs.stiffness_n_per_m`` per leg, unstretched at the initial position.
-    series_elastic : the closed-loop leg model (actuator, nut, spring); the
-        springs are always present then.
+    series_elastic : the closed-loop leg model (actuator, nut, piston, spring
+        from nut to B_i); the springs are always present then.
     time_step : 0 for a continuous-time plant (the project's default).
-    bushing_compensation : series-elastic legs: stiffen each leg spring so that
-        spring and bushing in series have exactly the leg stiffness
-        (:func:`series_spring_stiffness`); the bushing then closes the loop
-        without adding compliance, whatever its stiffness.
+    bushing_compensation : no effect (kept for callers): the series-elastic leg spring is no longer in
+        series with the bushing, so nothing needs compensating.
     """
     geometry = scenario.geometry()  # validates
     if builder is not None:
@@ -336,15 +343,26 @@ def build_plant(
     universal = [plant.GetJointByName(f"universal_{i + 1}", model) for i in range(n)]
     legs = [plant.GetJointByName(f"leg_{i + 1}", model) for i in range(n)]
     actuators = [plant.GetJointByName(f"actuator_{i + 1}", model) for i in range(n)] if series_elastic else []
-    for j in legs:
-        j.set_default_damping(scenario.legs.damping_n_s_per_m)
     springs = []
     k_spring = float(scenario.legs.stiffness_n_per_m)
-    if series_elastic and bushing_compensation:
-        k_spring = series_spring_stiffness(k_spring, scenario.bushing.force_stiffness_n_per_m)
-    if leg_springs or series_elastic:
+    c_leg = float(scenario.legs.damping_n_s_per_m)
+    if series_elastic:
+        # The leg spring and damper join the nut to the platform joint B_i (a point-to-point element
+        # along the leg axis): the piston (upper link) rides on the free prismatic joint leg_i and is
+        # held to B_i by the bushing alone, so it moves with the platform as in the rigid loop.
+        home = kin.inverse_kinematics(geometry, X0).lengths[0]
+        p_PB = np.asarray(geometry.p_PB, float)
+        for i, j in enumerate(legs):
+            j.set_default_damping(0.0)
+            nut = plant.GetBodyByName(f"nut_{i + 1}", model)
+            springs.append(plant.AddForceElement(LinearSpringDamper(
+                nut, np.zeros(3), platform, p_PB[i], float(home[i]), k_spring, c_leg)))
+    else:
         for j in legs:
-            springs.append(plant.AddForceElement(PrismaticSpring(j, 0.0, k_spring)))
+            j.set_default_damping(c_leg)
+        if leg_springs:
+            for j in legs:
+                springs.append(plant.AddForceElement(PrismaticSpring(j, 0.0, k_spring)))
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(scenario.gravity_m_s2, float))
     plant.Finalize()
 

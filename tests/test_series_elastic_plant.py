@@ -39,18 +39,21 @@ def _stiffness_and_mass(ap, X):
 def test_locked_actuators_give_the_modal_model(name, roll_deg):
     """Removing the actuator degrees of freedom (motors locked) leaves exactly the modal analysis' mechanism.
 
-    The same bushings as the modal model (no series compensation): then the plants are the same mechanism.
+    The same bushings as the modal model: then the plants are the same mechanism.
     """
     s = load_scenario(name)
     X = s.home_pose.copy()
     X[3] = np.radians(roll_deg)
-    ap = build_plant(s, series_elastic=True, bushing_compensation=False)
+    ap = build_plant(s, series_elastic=True)
     K, M, _ = _stiffness_and_mass(ap, X)
     keep = np.setdiff1d(np.arange(M.shape[0]), ap.actuator_v_index)
     w2 = scipy.linalg.eigh(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], eigvals_only=True)
     f_locked = np.sqrt(np.maximum(w2[:6], 0.0)) / (2 * np.pi)
-    ref = modal_analysis(s, X, method="linearize").frequencies_hz
-    np.testing.assert_allclose(f_locked, ref, rtol=5e-4)  # the issue's 0.05 %
+    ref = modal_analysis(s, X, method="rigid_loop").frequencies_hz
+    np.testing.assert_allclose(f_locked, ref, rtol=5e-4)
+    # closer to the rigid loop than the locked-actuator modal model, whose leg spring is in series with the bushing
+    lin = modal_analysis(s, X, method="linearize").frequencies_hz
+    assert np.max(np.abs(f_locked / ref - 1)) < np.max(np.abs(lin / ref - 1))
 
 
 def test_rotor_inertia_is_reflected_to_the_nut_axially(scenario_k1):
@@ -84,7 +87,16 @@ def test_spring_carries_the_leg_force_at_rest():
     locked = modal_analysis(s, X, method="rigid_loop").leg_forces_n
     np.testing.assert_allclose(eq.actuator_forces_n, locked, rtol=1e-3)
     q = ap.plant.GetPositions(ctx)
-    np.testing.assert_allclose(-ap.spring_stiffness_n_per_m * q[ap.leg_q_index], eq.actuator_forces_n, rtol=1e-6)
+    from antenna_drake import kinematics as kin
+
+    # the spring (nut to B_i) is compressed by the leg force; the piston's joint coordinate differs from that
+    # deflection only by the bushing's axial deflection under the piston's weight, m_u g s_z / k_b
+    l = kin.inverse_kinematics(ap.geometry, X).lengths[0]
+    deflection = l - ap.home_lengths_m - q[ap.actuator_q_index]
+    np.testing.assert_allclose(-ap.spring_stiffness_n_per_m * deflection, eq.actuator_forces_n, rtol=1e-6)
+    s_z = kin.inverse_kinematics(ap.geometry, X).unit[0][:, 2]
+    np.testing.assert_allclose(q[ap.leg_q_index] - deflection,
+                               -s.upper_link.mass_kg * 9.81 * s_z / s.bushing.force_stiffness_n_per_m, rtol=0.05)
 
 
 def test_series_spring_stiffness_restores_the_leg_stiffness():
@@ -95,21 +107,25 @@ def test_series_spring_stiffness_restores_the_leg_stiffness():
         series_spring_stiffness(k, 1.5e7)
 
 
-def test_compensated_soft_bushings_keep_the_mechanism_modes():
-    """With 4e7 N/m bushings the compensated plant's locked modes stay within 0.5 % of the rigid loop."""
+def test_bushing_stiffness_changes_no_static_deflection():
+    """The leg spring joins the nut to B_i directly: a 20 times softer bushing leaves the spring deflections (the
+    leg's static compression) and the actuator forces unchanged; the old series model lost 1/(1 + k_b/k) of them."""
     s = load_scenario("paper_calibrated")
-    soft = dataclasses.replace(s, bushing=dataclasses.replace(s.bushing, force_stiffness_n_per_m=4e7,
-                                                              force_damping_n_s_per_m=4.5e3))
-    ref = modal_analysis(s, s.home_pose, method="rigid_loop").frequencies_hz
-    out = {}
-    for comp in (True, False):
-        ap = build_plant(soft, series_elastic=True, bushing_compensation=comp)
-        K, M, _ = _stiffness_and_mass(ap, s.home_pose)
-        keep = np.setdiff1d(np.arange(M.shape[0]), ap.actuator_v_index)
-        w2 = scipy.linalg.eigh(K[np.ix_(keep, keep)], M[np.ix_(keep, keep)], eigvals_only=True)
-        out[comp] = np.sqrt(np.maximum(w2[:6], 0.0)) / (2 * np.pi)
-    np.testing.assert_allclose(out[True], ref, rtol=5e-3)
-    assert np.all(out[False] < 0.9 * ref)  # uncompensated, the series bushing would soften every mode by > 10 %
+    out = []
+    for k_b in (2e7, 4e8):
+        sc = dataclasses.replace(s, bushing=dataclasses.replace(s.bushing, force_stiffness_n_per_m=k_b))
+        ap = build_plant(sc, series_elastic=True)
+        ctx = ap.plant.CreateDefaultContext()
+        eq = eqm.solve_equilibrium(ap, ctx, s.home_pose)
+        ik = ap.geometry
+        from antenna_drake import kinematics as kin
+
+        l = kin.inverse_kinematics(ik, s.home_pose).lengths[0]
+        q = ap.plant.GetPositions(ctx)
+        out.append((eq.actuator_forces_n, l - ap.home_lengths_m - q[ap.actuator_q_index]))
+    np.testing.assert_allclose(out[0][0], out[1][0], rtol=1e-6)
+    np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-6)  # spring deflection = leg length - motor side
+    np.testing.assert_allclose(out[0][1], -out[0][0] / s.legs.stiffness_n_per_m, rtol=1e-6)
 
 
 def test_committed_series_elastic_model_is_the_generated_one(scenario_k1):

@@ -136,7 +136,8 @@ def test_cli_simulate_writes_logs_and_refuses_non_empty_folder(tmp_path, capsys)
     # the integrator chosen by the step rule (antenna_drake.control.stepping), recorded with its reasons
     assert meta["simulation"]["simulator_config"]["integration_scheme"] == "semi_explicit_euler"
     integ = meta["setup"]["integrator"]
-    assert integ["steps_per_control_period"] == 4 and integ["step_times_omega"] < integ["stability_limit"]
+    assert integ["steps_per_control_period"] * integ["step_s"] == pytest.approx(1e-3, rel=1e-12)
+    assert integ["step_times_omega"] < integ["stability_limit"] and integ["step_matrix_spectral_radius"] < 1.001
     assert "drake" in meta["versions"]
     assert meta["leg_model"] == "series_elastic" and "controller: !CascadeControllerConfig" in meta["run_config_yaml"]
     logs = np.load(out / "closed_loop.npz")

@@ -65,9 +65,10 @@ def test_default_limits_pass_the_nominal_run_and_resolve_the_bushing_limit(refer
     k_b = reference.setup["bushing_stiffness_n_per_m"]
     # Default: twice the actuator force limit carried by the simulated bushing (chosen from the model).
     assert limit == pytest.approx(2 * scenario.legs.force_limit_n / k_b)
-    # Its rationale: a platform joint's bushing force k |d| is about the leg force (two-force legs).
+    # The bushing carries the leg's own inertia and weight only (the leg spring joins the nut to B_i directly):
+    # at least the piston's weight component, far below the leg force and so far inside the limit.
     force_n = k_b * reference.summary["max_bushing_deflection_m"]
-    assert 0.5 < force_n / reference.summary["max_actuator_force_n"] < 1.5
+    assert 0.5 * scenario.upper_link.mass_kg * 9.81 < force_n < 0.1 * reference.summary["max_actuator_force_n"]
     # The spring limit likewise: 1.5 x force limit / leg stiffness, and far from the run's deflection.
     assert reference.health_limits["max_spring_deflection_m"] == pytest.approx(
         1.5 * scenario.legs.force_limit_n / scenario.legs.stiffness_n_per_m)

@@ -8,74 +8,143 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
 
+from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.validation import ConfigError
 from antenna_drake.control import stepping as st
-from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
+from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
 from antenna_drake.control.simulate import simulate_closed_loop
+from antenna_drake.control.trajectory import get_maneuver
 from antenna_drake.loop_analysis import linear_model as lm
-from antenna_drake.plant import series_spring_stiffness
-from antenna_drake.scenario import load_scenario
+from antenna_drake.scenario import apply_overrides, load_scenario
 
 SCENARIOS = ["paper_k1", "paper_k2", "paper_calibrated", "paper_10t"]
 
 
-def _plant_scenario(name):
-    s = load_scenario(name)
-    ps, kb = with_closed_loop_bushing(s)
+def _closed_loop(s, mode="reference"):
+    ps, _ = with_closed_loop_bushing(s, mode=mode)
     ps, _ = with_structural_damping(ps, 0.02)
-    return s, ps, series_spring_stiffness(s.legs.stiffness_n_per_m, kb)
+    cl = build_closed_loop(ps, get_maneuver("paper"), health=HealthLimits())
+    ctx = cl.diagram.CreateDefaultContext()
+    cl.initialize(ctx)
+    return ps, cl, ctx
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_fastest_mode_formula_and_the_chosen_step_against_the_plant_eigenvalues(name):
-    """sqrt((k_s + k_b) / m_u) against the linearized series-elastic plant (free drives), and the step it gives
-    stable for every eigenvalue of the plant (the formula is cheap; STEP_SAFETY covers its error)."""
-    s, ps, k_s = _plant_scenario(name)
-    mode = st.fastest_mode(ps, k_s)
-    lam = np.linalg.eigvals(lm.open_loop_model(s, actuators="free").A)
-    lam = lam[np.abs(lam) > 1.0]
-    fast = lam[np.argmax(np.abs(lam))]
-    assert mode.omega_rad_s == pytest.approx(abs(fast), rel=0.05)
-    h = st.reference_simulator_config(ps, k_s, 1e-3, True)[0].max_step_size
-    zeta = np.clip(-lam.real / np.abs(lam), 0.0, 1.0)
-    margin = h * np.abs(lam) / np.array([st.stability_limit(z) for z in zeta])
-    assert margin.max() < 0.95  # every mode inside the stability bound, with a margin
+def test_rule_linearization_matches_drakes_and_its_step_is_stable_for_every_eigenvalue(name):
+    """The finite-difference linearization of the diagram against Drake's AutoDiff one (the exported open-loop
+    model with free drives), and every eigenvalue inside its semi-explicit Euler bound at the chosen step."""
+    s = load_scenario(name)
+    ps, cl, ctx = _closed_loop(s)
+    lin = st.linearize_continuous(cl.diagram, ctx)
+    cfg, info = st.reference_simulator_config(cl, ctx, ps)
+    lam = lin.eigenvalues
+    fast = lam[np.argsort(np.abs(lam))[-6:]]
+    ref = np.linalg.eigvals(lm.open_loop_model(ps, actuators="free").A)
+    ref = ref[np.argsort(np.abs(ref))[-6:]]
+    np.testing.assert_allclose(np.sort(np.abs(fast)), np.sort(np.abs(ref)), rtol=1e-4)
+    h = cfg.max_step_size
+    bounds = np.array([st._limit(x) for x in lam])
+    assert np.max(h * np.abs(lam) / bounds) < 1.0  # every mode inside its own bound
+    assert info["step_matrix_spectral_radius"] <= math.exp(h * max(0.0, lam.real.max()) * 1.01 + 1e-3 * h)
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.16, 0.35, 0.9])
 def test_stability_limit_is_where_the_step_matrix_leaves_the_unit_circle(zeta):
-    """Semi-explicit Euler on x'' + 2 zeta w x' + w^2 x = 0: spectral radius of its step matrix around the bound."""
-    def radius(a):  # a = h w
-        M = np.array([[1 - a * a, a * (1 - 2 * zeta * a)], [-a, 1 - 2 * zeta * a]])  # [x, v/w] per step
-        return max(abs(np.linalg.eigvals(M)))
-
+    """Semi-explicit Euler on x'' + 2 zeta w x' + w^2 x = 0: the closed form and the rule's step matrix agree."""
+    w = 1000.0
+    lin = st.ContinuousLinearization(np.array([[0.0, 1.0], [-w * w, -2 * zeta * w]]), 1, 1, 0)
     a_lim = st.stability_limit(zeta)
-    assert radius(0.999 * a_lim) <= 1.0 + 1e-12 < radius(1.001 * a_lim)
+    assert lin.spectral_radius(0.999 * a_lim / w) <= 1.0 + 1e-12 < lin.spectral_radius(1.001 * a_lim / w)
+    assert st.steps_per_period(lin, 1e-3, 1.0) == math.ceil(w * 1e-3 / a_lim)
+
+
+def test_step_matrix_is_one_drake_semi_explicit_euler_step():
+    """The rule's step matrix against Drake's integrator on the plant and its drives (the drives' lag is a misc
+    continuous state, stepped explicitly): one step from a small perturbation of the equilibrium."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from antenna_drake.analysis import equilibrium as eqm
+    from antenna_drake.control.actuators import add_actuator_drive
+    from antenna_drake.plant import build_plant
+
+    s = load_scenario("paper_calibrated")
+    ps, _ = with_closed_loop_bushing(s)
+    ps, _ = with_structural_damping(ps, 0.02)
+    b = DiagramBuilder()
+    ap = build_plant(ps, b, series_elastic=True)
+    drive = add_actuator_drive(b, ap)
+    b.ExportInput(drive.command_input, "command")
+    diagram = b.Build()
+    h = 2e-4
+    runs = []
+    for scale in (0.0, 1.0):
+        sim = Simulator(diagram)
+        ctx = sim.get_mutable_context()
+        pctx = ap.plant.GetMyMutableContextFromRoot(ctx)
+        u0 = eqm.solve_equilibrium(ap, pctx, s.home_pose).actuator_forces_n
+        lag = drive.systems["force_loop"]
+        lag.set_initial_output_value(lag.GetMyMutableContextFromRoot(ctx), 1e-3 * u0)
+        diagram.get_input_port(0).FixValue(ctx, u0)
+        x0 = ctx.get_continuous_state_vector().CopyToVector()
+        if scale == 0.0:
+            lin = st.linearize_continuous(diagram, ctx)
+            dx = 1e-9 * np.random.default_rng(3).standard_normal(x0.size)
+        ctx.SetContinuousState(x0 + scale * dx)
+        ApplySimulatorConfig(SimulatorConfig(integration_scheme="semi_explicit_euler", max_step_size=h,
+                                             use_error_control=False), sim)
+        sim.AdvanceTo(h)
+        runs.append(ctx.get_continuous_state_vector().CopyToVector() - x0)
+    got = runs[1] - runs[0]  # the equilibrium's own drift (at rest to rounding) removed
+    pred = lin.step_matrix(h) @ dx
+    np.testing.assert_allclose(got, pred, rtol=0, atol=1e-4 * np.max(np.abs(pred)))
+    assert np.max(np.abs(got - dx)) > 1e-3 * np.max(np.abs(pred))  # the step moved the state: not a trivial match
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_chosen_step_is_within_the_bound_and_divides_the_control_period(name):
-    s, ps, k_s = _plant_scenario(name)
-    cfg, info = st.reference_simulator_config(ps, k_s, 1e-3, True)
+def test_chosen_step_divides_the_period_and_is_the_largest_stable_one(name):
+    s = load_scenario(name)
+    ps, cl, ctx = _closed_loop(s)
+    cfg, info = st.reference_simulator_config(cl, ctx, ps)
     n = info["steps_per_control_period"]
     assert cfg.integration_scheme == "semi_explicit_euler" and not cfg.use_error_control
     assert cfg.max_step_size * n == pytest.approx(1e-3, rel=1e-15)
-    assert info["step_times_omega"] <= st.STEP_SAFETY * info["stability_limit"]
-    # the smallest such n: one step fewer would exceed the safety fraction of the bound
-    assert (1e-3 / (n - 1)) * st.fastest_mode(ps, k_s).omega_rad_s > st.STEP_SAFETY * info["stability_limit"]
-    # locked-actuator legs keep the implicit scheme
-    assert st.reference_simulator_config(ps, None, 1e-3, False)[0].integration_scheme == "radau3"
+    lin = st.linearize_continuous(cl.diagram, ctx)
+    mu = max(0.0, lin.eigenvalues.real.max())
+    assert st._stable(lin, 1e-3 / (n * st.STEP_SAFETY), mu)
+    if n > 1:  # one step fewer would not be stable at the safety fraction
+        assert not st._stable(lin, 1e-3 / ((n - 1) * st.STEP_SAFETY), mu)
+
+
+def test_locked_actuator_legs_keep_the_implicit_scheme():
+    from antenna_drake.config.controllers import WorkspaceControllerConfig
+
+    s = load_scenario("paper_k1")
+    ps, _ = with_closed_loop_bushing(s, series_elastic=False)
+    cl = build_closed_loop(ps, get_maneuver("paper"), leg_model="ideal_force", health=HealthLimits(),
+                           controller=WorkspaceControllerConfig())
+    ctx = cl.diagram.CreateDefaultContext()
+    assert st.reference_simulator_config(cl, ctx, ps)[0].integration_scheme == "radau3"
+
+
+def test_a_light_drive_is_refused_with_the_nuts_mass_and_its_allowed_range():
+    """A reflected mass of 4e-5 kg (inside every field's range) puts the nut's own mode far beyond explicit steps:
+    refused with the reason, never simulated unstably."""
+    s = apply_overrides(load_scenario("paper_calibrated"),
+                        ["actuator.rotor_inertia_kg_m2=1e-6", "actuator.screw_lead_m=1"])
+    with pytest.raises(ConfigError, match=r"drive's mass at the nut, 3\.95e-05 kg.*allowed range >= "):
+        simulate_closed_loop(s, "hold", SimulationConfig(duration_s=0.002))
 
 
 def test_a_plant_too_stiff_for_explicit_steps_is_refused_naming_the_remedy():
-    s, ps, k_s = _plant_scenario("paper_k1")
-    stiff = ps.__class__(**{**ps.__dict__, "bushing": ps.bushing.__class__(1e13, 1e4)})
+    s = load_scenario("paper_k1")
     with pytest.raises(ValueError, match="bushing_stiffness_n_per_m"):
-        st.reference_simulator_config(stiff, series_spring_stiffness(s.legs.stiffness_n_per_m, 1e13), 1e-3, True)
+        simulate_closed_loop(s, "hold", SimulationConfig(duration_s=0.002, bushing_stiffness_n_per_m=1e13))
 
 
 def test_reference_mode_tracks_like_the_implicit_third_order_scheme():
-    """The default (semi-explicit Euler, 4 steps per period) against radau3 at 1 ms: the same pointing error."""
+    """The default (semi-explicit Euler at the rule's step) against radau3 at 1 ms: the same pointing error."""
     s = load_scenario("paper_calibrated")
     runs = {}
     for label, sc in (("rule", None), ("radau3", SimulatorConfig(integration_scheme="radau3", max_step_size=1e-3,

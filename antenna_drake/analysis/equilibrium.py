@@ -170,6 +170,29 @@ def closure_null_space(ap, context, index: PlantIndex | None = None, G: np.ndarr
     return N
 
 
+def spring_length_jacobian(ap, context) -> np.ndarray:
+    """H (6, nv): rate of each series-elastic leg spring's length (nut to B_i) per generalized velocity, m/(unit).
+
+    Row i is ``u_i^T (J_B - J_N)`` with ``u_i`` the unit vector from the nut of leg i+1 to B_i and
+    ``J_B``, ``J_N`` the translational velocity Jacobians (world) of B_i on the platform and of the nut.
+    """
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    p = ap.plant
+    W = p.world_frame()
+    rows = []
+    for sp in ap.leg_springs:
+        fa, fb = sp.bodyA().body_frame(), sp.bodyB().body_frame()
+        p_P = fa.CalcPoseInWorld(context).multiply(sp.p_AP())
+        p_Q = fb.CalcPoseInWorld(context).multiply(sp.p_BQ())
+        d = p_Q - p_P
+        u = d / np.linalg.norm(d)
+        J_Q = p.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, fb, sp.p_BQ(), W, W)
+        J_P = p.CalcJacobianTranslationalVelocity(context, JacobianWrtVariable.kV, fa, sp.p_AP(), W, W)
+        rows.append(u @ (J_Q - J_P))
+    return np.array(rows)
+
+
 def _generalized_forces(ap, context, forces: MultibodyForces) -> np.ndarray:
     ap.plant.CalcForceElementsContribution(context, forces)
     return ap.plant.CalcGeneralizedForces(context, forces)
@@ -241,7 +264,9 @@ def solve_equilibrium(
     N = closure_null_space(ap, context, index, G)
     f_leg = rigid_loop_leg_forces(ap, context, index, N)
     k_leg = np.array([s.stiffness() for s in ap.leg_springs]) if ap.leg_springs else np.zeros(6)
-    x0 = np.array([s.nominal_position() for s in ap.leg_springs]) if ap.leg_springs else np.zeros(6)
+    # Series-elastic legs: the spring's rest is its free length (deflection 0); locked: the joint's rest.
+    x0 = (np.zeros(6) if index.series_elastic or not ap.leg_springs
+          else np.array([s.nominal_position() for s in ap.leg_springs]))
     if index.series_elastic:
         # The spring carries the leg force: it is compressed by f / k; the actuator pushes with f.
         q[index.leg_q] = x0 - f_leg / k_leg
@@ -261,7 +286,11 @@ def solve_equilibrium(
     # Approximate Jacobian of r = tau + B u in (q_legjoints, u / scale).
     Go = G[:, index.other_v]
     Jq = -(G.T * kb) @ Go  # (nv, n_other)
-    Jq[index.leg_v, index.leg_in_other] -= k_leg
+    if index.series_elastic:  # the leg spring joins each nut to its platform joint B_i
+        H = spring_length_jacobian(ap, context)
+        Jq -= (H.T * k_leg) @ H[:, index.other_v]
+    else:  # the leg spring acts on the leg joint
+        Jq[index.leg_v, index.leg_in_other] -= k_leg
     scale = float(np.max(kb))
     Jfull = np.zeros((index.nv, index.other_v.size + 6))
     Jfull[:, : index.other_v.size] = Jq

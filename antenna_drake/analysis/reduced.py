@@ -67,6 +67,24 @@ def rigid_body_mass_matrix(mass_kg: float, I_com_W: np.ndarray, p_CoBcm_W: np.nd
     return M
 
 
+def leg_lumped_masses(scenario, X, ik=None) -> tuple[np.ndarray, np.ndarray]:
+    """(M_B (6, 3, 3) kg, T (6, 3, 6)): each leg's kinetic lumping at B_i and ``v_B = T V`` at pose X.
+
+    ``M_B = m2 s s^T + (m1 c1^2 + I1 + m2 (l - c2)^2 + I2) / l^2 (1 - s s^T)`` (module docstring).
+    """
+    ik = kin.inverse_kinematics(scenario.geometry(), np.asarray(X, float).reshape(6)) if ik is None else ik
+    lo, up = scenario.lower_link, scenario.upper_link
+    m1, c1, I1 = lo.mass_kg, lo.com_offset_m, 0.5 * (lo.inertia_kg_m2[0] + lo.inertia_kg_m2[1])
+    m2, c2, I2 = up.mass_kg, up.com_offset_m, 0.5 * (up.inertia_kg_m2[0] + up.inertia_kg_m2[1])
+    s, l, r = ik.unit[0], ik.lengths[0], ik.p_PoB_W[0]
+    ss = np.einsum("ki,kj->kij", s, s)
+    m_perp = (m1 * c1**2 + I1 + m2 * (l - c2) ** 2 + I2) / l**2
+    M_B = m2 * ss + m_perp[:, None, None] * (np.eye(3) - ss)
+    T = np.concatenate([np.broadcast_to(np.eye(3), (kin.NUM_LEGS, 3, 3)), -np.stack([kin.skew(ri) for ri in r])],
+                       axis=2)
+    return M_B, T
+
+
 def reduced_model(scenario, X, leg_stiffness=None, lumping: str = "kinetic") -> ReducedModel:
     """Reduced model at pose X (6,) of ``scenario``.
 
@@ -96,16 +114,8 @@ def reduced_model(scenario, X, leg_stiffness=None, lumping: str = "kinetic") -> 
         M += rigid_body_mass_matrix(py.mass_kg, R @ inertia_matrix(py.inertia_kg_m2) @ R.T,
                                     R @ np.asarray(py.com_m, float))
     if lumping == "kinetic":
-        lo, up = scenario.lower_link, scenario.upper_link
-        m1, c1, I1 = lo.mass_kg, lo.com_offset_m, 0.5 * (lo.inertia_kg_m2[0] + lo.inertia_kg_m2[1])
-        m2, c2, I2 = up.mass_kg, up.com_offset_m, 0.5 * (up.inertia_kg_m2[0] + up.inertia_kg_m2[1])
-        for i in range(kin.NUM_LEGS):
-            s, l, r = ik.unit[0, i], ik.lengths[0, i], ik.p_PoB_W[0, i]
-            ss = np.outer(s, s)
-            m_perp = (m1 * c1**2 + I1 + m2 * (l - c2) ** 2 + I2) / l**2
-            M_B = m2 * ss + m_perp * (np.eye(3) - ss)
-            T = np.hstack([np.eye(3), -kin.skew(r)])  # v_B = T V
-            M += T.T @ M_B @ T
+        M_B, T = leg_lumped_masses(scenario, X, ik)
+        M += np.einsum("kji,kjl,klm->im", T, M_B, T)
     import scipy.linalg
 
     w2, Phi = scipy.linalg.eigh(K, M)

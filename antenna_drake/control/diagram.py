@@ -40,39 +40,62 @@ from antenna_drake.control.wind import WindConfig, WindLoad
 from antenna_drake.plant import AntennaPlant, build_plant
 from antenna_drake.rotations import pose_error, rpy_equivalent_error
 
-#: Smallest bushing stiffness of a closed-loop plant, as a multiple of the leg stiffness (series compensation).
-MIN_BUSHING_TO_LEG_STIFFNESS = 2.0
+#: Smallest bushing stiffness of a closed-loop plant, as a multiple of the leg stiffness (a joint not softer
+#: than the leg it closes; the plausibility checks refuse a scenario bushing softer than the legs).
+MIN_BUSHING_TO_LEG_STIFFNESS = 1.0
+#: Largest relative lowering of a locked-actuator mode by the bushings' compliance that the closed-loop
+#: bushing is sized for (1): half the 0.1 % the leg model is held to against the rigid loop.
+CLOSURE_MODE_TOLERANCE = 8.0e-4
+#: The same for the fast mode (``--fast``), which trades accuracy for speed: 1 %.
+FAST_CLOSURE_MODE_TOLERANCE = 1.0e-2
 
 
-def closed_loop_bushing_stiffness(scenario, series_elastic: bool = True) -> float:
+def closure_frequency_error(scenario, bushing_stiffness_n_per_m: float) -> np.ndarray:
+    """Estimated relative lowering (1) of each of the six rigid-loop modes by bushings of stiffness k_b (N/m).
+
+    In the series-elastic plant the bushing at B_i carries only the leg's own inertia (the leg spring
+    joins the nut to B_i directly), so by Rayleigh's quotient each mode (frequency w, platform shape
+    xi, mass matrix M) is lowered by about ``1/2 w^2 sum_i |M_Bi x_Bi|^2 / (k_b xi^T M xi)``, with
+    ``M_Bi`` the leg's kinetic lumping at B_i and ``x_Bi`` the motion of B_i
+    (:func:`antenna_drake.analysis.reduced.reduced_model`, initial position). Inversely proportional to k_b.
+    """
+    import scipy.linalg
+
+    from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
+
+    red = reduced_model(scenario, scenario.home_pose)
+    w2, Phi = scipy.linalg.eigh(red.K, red.M)
+    M_B, T = leg_lumped_masses(scenario, scenario.home_pose)  # (6, 3, 3), (6, 3, 6)
+    f_B = np.einsum("kij,kjl,lm->mki", M_B, T, Phi)  # (mode, leg, 3): M_Bi x_Bi per unit modal amplitude
+    num = np.einsum("mki,mki->m", f_B, f_B)
+    den = np.einsum("im,ij,jm->m", Phi, red.M, Phi)
+    return 0.5 * np.maximum(w2, 0.0) * num / (float(bushing_stiffness_n_per_m) * den)
+
+
+def closed_loop_bushing_stiffness(scenario, series_elastic: bool = True,
+                                  tolerance: float = CLOSURE_MODE_TOLERANCE) -> float:
     """Bushing stiffness (N/m) of the closed-loop plant, chosen from the model.
 
-    Series-elastic legs: ``MIN_BUSHING_TO_LEG_STIFFNESS`` (2) times the leg
-    stiffness k. The bushing is compensated in series with the leg spring
-    (:func:`antenna_drake.plant.series_spring_stiffness`: ``k_s = k k_b / (k_b - k)``,
-    so spring and bushing together are the leg), and the piston (mass m_u)
-    between them has the axial closure mode ``sqrt((k_s + k_b) / m_u)``, the
-    plant's fastest motion; ``k_b = 2 k`` makes ``k_s + k_b`` (= 4 k) and with
-    it that mode the lowest possible (928 Hz for K1, 1136 Hz for K2: 5.3 times
-    the highest locked-actuator mode of paper_k1, 24 of paper_calibrated), which
-    sets the explicit step (:mod:`antenna_drake.control.stepping`). Against the
-    separation rule of modal analysis (closure 20 times the highest mode:
-    1.1e9 N/m for K1) it changes the loop's margins by less than 0.05 dB and
-    0.1 deg and its poles by at most 4 % (paper_k2's structural mode), and the
-    simulated tracking error by a few per cent (``benchmarks/bench_closed_loop.py``).
+    Series-elastic legs: the softest bushing (fewest explicit steps) that lowers no locked-actuator
+    mode by more than ``tolerance`` (:func:`closure_frequency_error`; default ``CLOSURE_MODE_TOLERANCE``), and at least
+    ``MIN_BUSHING_TO_LEG_STIFFNESS`` times the leg stiffness. The leg spring is not in series with
+    the bushing (:mod:`antenna_drake.plant`), so the bushing changes no static deflection; light
+    platforms (where the legs' inertia is a larger share) get stiffer bushings.
 
-    Locked-actuator legs (no spring in series): the separation rule, the
-    lowest closure mode ``sqrt(k_b / m_u)`` at least ``MIN_SEPARATION_RATIO`` (20)
-    times the highest locked-actuator mode.
+    Locked-actuator legs (the spring on the leg joint, in series with the bushing's closure of the
+    piston): the separation rule, the lowest closure mode ``sqrt(k_b / m_u)`` at least
+    ``MIN_SEPARATION_RATIO`` (20) times the highest locked-actuator mode.
     """
     k = float(scenario.legs.stiffness_n_per_m)
     if series_elastic:
-        return float(np.clip(MIN_BUSHING_TO_LEG_STIFFNESS * k, 1e6, 1e13))
+        k0 = MIN_BUSHING_TO_LEG_STIFFNESS * k
+        e0 = float(np.max(closure_frequency_error(scenario, k0)))
+        return float(np.clip(max(k0, k0 * e0 / float(tolerance)), 1e6, 1e13))
     from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
 
     f_max = float(home_frequencies_hz(scenario)[-1])
     S = float(scenario.upper_link.mass_kg) * (2 * np.pi * MIN_SEPARATION_RATIO * f_max) ** 2
-    return float(np.clip(max(S, MIN_BUSHING_TO_LEG_STIFFNESS * k), 1e6, 1e13))
+    return float(np.clip(max(S, 2.0 * k), 1e6, 1e13))
 
 
 def with_structural_damping(scenario, damping_ratio: float):
@@ -92,9 +115,14 @@ def with_structural_damping(scenario, damping_ratio: float):
     return dataclasses.replace(scenario, legs=dataclasses.replace(scenario.legs, damping_n_s_per_m=float(c))), c
 
 
-def with_closed_loop_bushing(scenario, stiffness_n_per_m: float | None = None, series_elastic: bool = True):
-    """(scenario with the closed-loop bushing, its stiffness): damping scaled to keep the closure damping ratio."""
-    k_b = (closed_loop_bushing_stiffness(scenario, series_elastic) if stiffness_n_per_m is None
+def with_closed_loop_bushing(scenario, stiffness_n_per_m: float | None = None, series_elastic: bool = True,
+                             mode: str = "reference"):
+    """(scenario with the closed-loop bushing, its stiffness): damping scaled to keep the closure damping ratio.
+
+    ``mode`` "fast" sizes the bushing for ``FAST_CLOSURE_MODE_TOLERANCE`` instead of ``CLOSURE_MODE_TOLERANCE``.
+    """
+    tol = FAST_CLOSURE_MODE_TOLERANCE if mode == "fast" else CLOSURE_MODE_TOLERANCE
+    k_b = (closed_loop_bushing_stiffness(scenario, series_elastic, tol) if stiffness_n_per_m is None
            else float(stiffness_n_per_m))
     b = scenario.bushing
     if k_b == b.force_stiffness_n_per_m:

@@ -144,7 +144,8 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
 
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
-    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se)
+    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se,
+                                                         mode=config.mode)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
     health_limits = config.health
     if config.mode == "fast" and config.resolved_simulator_config() is None:
@@ -165,8 +166,7 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     if sim_config is None:
         from antenna_drake.control.stepping import reference_simulator_config
 
-        sim_config, integrator = reference_simulator_config(plant_scenario, cl.plant.spring_stiffness_n_per_m,
-                                                            cl.control_period_s, se, config.mode)
+        sim_config, integrator = reference_simulator_config(cl, ctx, plant_scenario, config.mode)
     else:
         integrator = {"rule": "the run's simulator_config"}
     integrator["simulator_config"] = {k: getattr(sim_config, k) for k in (
