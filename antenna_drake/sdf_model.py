@@ -122,9 +122,10 @@ def generate_sdf(scenario: Scenario, series_elastic: bool = False) -> str:
     joint ``actuator_i`` moves the ball-screw nut ``nut_i`` along the lower
     link, with the rotor inertia reflected to the nut (``drake:rotor_inertia``,
     ``drake:gear_ratio``) and the screw's viscous friction as joint damping;
-    the unactuated prismatic joint ``leg_i`` between nut and upper link carries
-    the leg's axial spring (added in Python). Leg length = home length +
-    ``q(actuator_i)`` + ``q(leg_i)``.
+    the unactuated prismatic joint ``leg_i`` lets the upper link (the piston)
+    slide on the nut; the leg's spring and damper join the nut to the
+    platform's B_i (added in Python, :mod:`antenna_drake.plant`). Leg length =
+    home length + ``q(actuator_i)`` + ``q(leg_i)``.
     """
     geometry = scenario.geometry()
     p_WA, p_PB = layout_joint_positions(scenario.layout)
