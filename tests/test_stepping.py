@@ -143,6 +143,7 @@ def test_a_plant_too_stiff_for_explicit_steps_is_refused_naming_the_remedy():
         simulate_closed_loop(s, "hold", SimulationConfig(duration_s=0.002, bushing_stiffness_n_per_m=1e13))
 
 
+@pytest.mark.slow
 def test_reference_mode_tracks_like_the_implicit_third_order_scheme():
     """The default (semi-explicit Euler at the rule's step) against radau3 at 1 ms: the same pointing error."""
     s = load_scenario("paper_calibrated")

@@ -243,6 +243,7 @@ def test_interrupted_sweep_resumes_and_recomputes_only_unfinished_chunks(tmp_pat
 # ----------------------------------------------------------------------
 # Parallel execution: local processes and a dask.distributed LocalCluster
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 def test_process_pool_and_dask_local_cluster_give_results_identical_to_the_local_run(tmp_path, scenario_k1):
     from distributed import Client, LocalCluster
 
@@ -279,7 +280,7 @@ def test_cli_json_prints_one_object_and_errors_exit_2(tmp_path, capsys):
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     assert d["num_samples"] == 81 and d["output_path"] == str(out) and d["wall_time_s"] > 0
-    assert "sweep [" in cap.err
+    assert cap.err == ""  # --json: one object on stdout and no progress on stderr (tests/test_progress.py)
     rows = out.read_text().splitlines()
     assert len(rows) == 82 and rows[0].startswith("sample_index,roll_deg,pitch_deg,status,reason")
 
@@ -390,6 +391,7 @@ def test_tracking_metric_runs_one_closed_loop_per_scenario(tmp_path, scenario_k1
     assert d["closed_loop_max_force_n"][heavy][0] - d["closed_loop_max_force_n"][light][0] > 300 * 9.81 / 6
 
 
+@pytest.mark.slow
 def test_cli_sweep_interrupted_by_ctrl_c_resumes_from_its_finished_chunks(tmp_path, scenario_k1):
     import signal
     import subprocess

@@ -32,6 +32,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
+from antenna_drake.config.antenna import AntennaConfig
 from antenna_drake.config.controllers import ControllerConfigUnion
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
@@ -168,6 +169,17 @@ class ActuatorParams:
     speed_limit_m_s: float = 0.25
     # Time constant of the drive's force (current) loop, a first-order lag, s.
     drive_time_constant_s: float = 5.0e-4
+    # Force envelope of the drive (antenna_drake.drive_envelope): "force_limit" (+-legs.force_limit_n at any
+    # speed) or "torque_speed" (peak torque to the corner speed, then the bus-voltage line to zero at no-load).
+    drive_envelope: str = "force_limit"
+    # Peak motor torque, N m (0: legs.force_limit_n at the nut).
+    motor_peak_torque_n_m: float = 0.0
+    # Rated (continuous) motor torque, N m (0: the peak torque); a sizing figure, not a limit in the simulation.
+    motor_rated_torque_n_m: float = 0.0
+    # Motor speed up to which the peak torque is available (torque_speed), rpm.
+    motor_corner_speed_rpm: float = 750.0
+    # Motor speed at which the bus voltage leaves no torque, the end of the torque-speed line (torque_speed), rpm.
+    motor_no_load_speed_rpm: float = 1050.0
 
     @property
     def transmission_rad_per_m(self) -> float:
@@ -252,6 +264,8 @@ class Scenario:
     gravity_m_s2: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
     # A controller for this mechanism (optional; a run file or --controller takes precedence).
     controller: ControllerConfigUnion | None = None
+    # The reflector: dish diameter, frequency, boresight axis, and the pointing requirement they give.
+    antenna: AntennaConfig = field(default_factory=AntennaConfig)
 
     # ------------------------------------------------------------------
     def geometry(self) -> kin.Geometry:
@@ -424,7 +438,7 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     return yaml_dump_typed(scenario)
 
 
-__all__ = ["ActuatorParams", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
+__all__ = ["ActuatorParams", "AntennaConfig", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
            "LEG_MODELS", "LegParams", "LinkParams", "ModelConfig", "PayloadParams", "Scenario", "ScenarioError",
            "apply_overrides", "inertia_matrix", "layout_joint_positions", "load_scenario", "resolve_scenario_path",
            "scenario_dir", "scenario_from_yaml_string", "scenario_to_yaml", "shipped_scenarios", "validate_inertia",
