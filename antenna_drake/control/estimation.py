@@ -42,6 +42,8 @@ class PoseKinematics:
 
     def __init__(self, geometry: kin.Geometry):
         self.geometry = geometry
+        #: Newton steps of the last :meth:`forward` call.
+        self.iterations = 0
         self._p_WA = np.asarray(geometry.p_WA, float).copy()
         self._joints = tuple(zip(map(tuple, np.asarray(geometry.p_PB, float).tolist()), map(tuple, self._p_WA.tolist())))
         self._p_PB_T = np.ascontiguousarray(np.asarray(geometry.p_PB, float).T)
@@ -74,28 +76,48 @@ class PoseKinematics:
         _, s, r = self.legs(X)
         return np.hstack([s, cross_rows(r, s)])
 
+    def pose_jacobian(self, X) -> np.ndarray:
+        """A (6, 6) = dl/dX at pose X: ``J diag(I, E(rpy))``, E mapping rpy rates to the angular velocity w_WP_W.
+
+        The Newton matrix of :meth:`forward` (for R = Rz(yaw) Ry(pitch) Rx(roll)).
+        """
+        _, s, r = self.legs(X)
+        return self._pose_jacobian(X, s, r)
+
+    @staticmethod
+    def _pose_jacobian(X, s, r) -> np.ndarray:
+        b, g = float(X[4]), float(X[5])
+        cb, sb, cg, sg = math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+        E = np.array([[cb * cg, -sg, 0.0], [cb * sg, cg, 0.0], [-sb, 0.0, 1.0]])
+        return np.hstack([s, cross_rows(r, s) @ E])
+
     def forward(self, lengths, X0, tolerance_m: float = 1e-11, max_iterations: int = 20) -> np.ndarray:
-        """The pose whose leg lengths are ``lengths``, by Newton from ``X0`` (warm start)."""
+        """The pose whose leg lengths are ``lengths``, by Newton from ``X0`` (warm start).
+
+        The number of Newton steps taken is left in ``self.iterations`` (quadratic convergence: 2-4 from a
+        warm start within a period's motion). Raises :class:`kinematics.ForwardKinematicsError` when the
+        lengths are not met to ``tolerance_m`` within ``max_iterations`` steps.
+        """
         X = np.array(X0, float)
         L = np.asarray(lengths, float)
         polished = False
-        for _ in range(max_iterations):
+        for it in range(max_iterations + 1):
             l, s, r = self.legs(X)
             err = l - L
             if float(np.max(np.abs(err))) < tolerance_m:
                 if polished:
+                    self.iterations = it
                     return X
                 polished = True  # one more (quadratic) step: converged to rounding, smooth in the lengths
-            J = np.hstack([s, cross_rows(r, s)])
-            b, g = X[4], X[5]
-            cb, sb, cg, sg = math.cos(b), math.sin(b), math.cos(g), math.sin(g)
-            E = np.array([[cb * cg, -sg, 0.0], [cb * sg, cg, 0.0], [-sb, 0.0, 1.0]])
-            A = J.copy()
-            A[:, 3:] = J[:, 3:] @ E
-            X = X - np.linalg.solve(A, err)
-        if not np.all(np.isfinite(X)):
-            raise kin.ForwardKinematicsError(f"forward kinematics diverged from {np.round(X0, 6).tolist()}")
-        return X
+            if it == max_iterations:
+                break
+            X = X - np.linalg.solve(self._pose_jacobian(X, s, r), err)
+        self.iterations = max_iterations
+        if polished and np.all(np.isfinite(X)):
+            return X  # met the tolerance; the polishing step did not get below it again (rounding)
+        raise kin.ForwardKinematicsError(
+            f"forward kinematics from {np.round(np.asarray(X0, float), 6).tolist()} did not reach "
+            f"{tolerance_m:g} m within {max_iterations} Newton steps (last pose {np.round(X, 6).tolist()})")
 
 
 def leg_acceleration(pk: PoseKinematics, X, V, Vdot, legs=None) -> tuple[np.ndarray, np.ndarray]:
