@@ -23,7 +23,7 @@ PACKAGE = ROOT / "antenna_drake"
 # path of a figure module, so it sits in the plots layer).
 LAYERS = [
     ("foundation", ["antenna_drake", "antenna_drake.rotations", "antenna_drake.signals", "antenna_drake.deprecation",
-                    "antenna_drake.progress", "antenna_drake.pointing"]),
+                    "antenna_drake.progress", "antenna_drake.pointing", "antenna_drake.data"]),
     ("kinematics", ["antenna_drake.kinematics", "antenna_drake.io", "antenna_drake.output_folders"]),
     ("config", ["antenna_drake.config", "antenna_drake.scenario", "antenna_drake.runs", "antenna_drake.scenarios"]),
     ("models", ["antenna_drake.closed_form", "antenna_drake.loads", "antenna_drake.parameters", "antenna_drake.motion",
@@ -32,7 +32,7 @@ LAYERS = [
     ("analysis", ["antenna_drake.analysis", "antenna_drake.calibration"]),
     ("control", ["antenna_drake.control", "antenna_drake.drive_envelope"]),
     ("sweep", ["antenna_drake.sweep", "antenna_drake.workspace_maps"]),
-    ("loop_analysis", ["antenna_drake.loop_analysis", "antenna_drake.sizing"]),
+    ("loop_analysis", ["antenna_drake.loop_analysis", "antenna_drake.sizing", "antenna_drake.orbits"]),
     ("uncertainty", ["antenna_drake.uncertainty"]),
     ("plots", ["antenna_drake.plots", "antenna_drake.plots_kinematics", "antenna_drake.plots_dynamics",
                "antenna_drake.control.plots"]),
@@ -160,18 +160,19 @@ def _loaded_after(code: str, prefixes: tuple[str, ...]) -> set[str]:
     return set(filter(None, r.stdout.strip().split(",")))
 
 
-COMPUTATION = [m for m in MODULES if RANK[layer_of(m)] < RANK["plots"] and m not in (
-    "antenna_drake.control.results",)]  # (the known break above: it draws when asked to)
+def _below(layer: str) -> list[str]:
+    return [m for m in MODULES if "." in m and layer_of(m) is not None and RANK[layer_of(m)] < RANK[layer]]
 
 
 def test_computation_modules_import_no_matplotlib():
-    loaded = _loaded_after("".join(f"import {m}\n" for m in COMPUTATION if "." in m), ("matplotlib",))
+    computation = [m for m in _below("plots") if m != "antenna_drake.control.results"]  # (the known break above)
+    loaded = _loaded_after("".join(f"import {m}\n" for m in computation), ("matplotlib",))
     assert not loaded
 
 
 def test_general_modules_import_no_paper_layer():
-    general = [m for m in MODULES if RANK[layer_of(m)] < RANK["paper"] and layer_of(m) != "plots"]
-    assert not _loaded_after("".join(f"import {m}\n" for m in general if "." in m), ("antenna_drake.paper",))
+    general = [m for m in _below("paper") if layer_of(m) != "plots"]
+    assert not _loaded_after("".join(f"import {m}\n" for m in general), ("antenna_drake.paper",))
 
 
 def test_numpy_layers_load_no_drake_systems():
@@ -252,7 +253,7 @@ def test_names_that_pointed_up_a_layer_are_removed(old, name):
 def test_the_package_itself_uses_no_old_path():
     """Importing every module warns nothing (an old path used inside the package would)."""
     code = ("import warnings\nwarnings.filterwarnings('error', 'antenna_drake', DeprecationWarning)\n"
-            + "".join(f"import {m}\n" for m in MODULES if "." in m and layer_of(m) != "cli"))
+            + "".join(f"import {m}\n" for m in _below("cli")))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
 

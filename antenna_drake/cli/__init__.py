@@ -48,6 +48,7 @@ COMMAND_MODULES = [
     "modal",
     "frf",
     "size",
+    "track",
 ]
 
 
