@@ -6,7 +6,8 @@ import numpy as np
 
 
 def plot_tracking_error(result, ax=None):
-    """Roll, pitch and yaw tracking errors (deg) and position error (mm) against time. Returns the figure.
+    """Roll, pitch and yaw tracking errors and the boresight error (deg), position error (mm) against time.
+    Returns the figure.
 
     ``result`` is a :class:`~antenna_drake.control.simulate.SimulationResult`
     (``logs`` with ``time_s``, ``rpy_error_rad``, ``position_error_m``);
@@ -24,6 +25,8 @@ def plot_tracking_error(result, ax=None):
     e = np.degrees(logs["rpy_error_rad"])
     for i, lab in enumerate(("roll", "pitch", "yaw (azimuth)")):
         a1.plot(t, e[:, i], label=lab)
+    if "boresight_error_rad" in logs:  # what the beam sees: the angle between commanded and actual dish axis
+        a1.plot(t, np.degrees(logs["boresight_error_rad"]), color="k", lw=1.4, label="boresight")
     a1.set_ylabel("rotation error, deg")
     a1.set_title(f"{result.scenario_name} / {result.maneuver.name}: tracking error (E(rpy_d)^-1 log(R_d R^T))")
     a1.legend(loc="best", fontsize=8)
@@ -74,7 +77,8 @@ def plot_tracking_errors_side_by_side(results, titles):
 
 
 def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
-    """Roll, pitch and yaw pointing errors (deg) of several runs in columns. Returns the figure.
+    """Roll, pitch and yaw pointing errors and the boresight error (deg) of several runs in columns. Returns the
+    figure.
 
     ``signals``: objects with ``time_s`` (N,) and ``rpy_error_rad`` (N, 3)
     (:class:`~antenna_drake.loop_analysis.runs.RunSignals`); ``bound_deg`` draws +- the requirement.
@@ -86,6 +90,9 @@ def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
         e = np.degrees(r.rpy_error_rad)
         for i, lab in enumerate(("roll", "pitch", "yaw (azimuth)")):
             ax.plot(r.time_s, e[:, i], label=lab, lw=1.0)
+        if getattr(r, "desired_pose", None) is not None:  # the boresight error (small-angle, along the command)
+            ax.plot(r.time_s, np.linalg.norm(r.boresight_vectors_deg(), axis=1), color="k", lw=1.3,
+                    label="boresight")
         if bound_deg is not None and np.abs(e).max() > 0.2 * bound_deg:
             for s in (-1, 1):
                 ax.axhline(s * bound_deg, color="k", ls="--", lw=0.8)
