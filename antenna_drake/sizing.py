@@ -6,7 +6,7 @@ Two sources, the same table (:class:`SizingResult`, :func:`SizingResult.legs`):
   :class:`~antenna_drake.closed_form.ClosedFormModel` along the commanded motion (no controller, no
   compliance, no wind unless a wrench is given); leg speeds ``ldot = J V`` and accelerations
   ``lddot = s . a_B + l |sdot|^2`` from the kinematics.
-* **closed loop** (:func:`size_logs`, :func:`load_run_folder`): the logs a ``simulate`` (or ``track``) run
+* **closed loop** (:func:`size_logs`, :func:`load_run_folder`): the logs a ``simulate`` run
   wrote (``closed_loop.npz``, else ``closed_loop.csv``): the force the drive applied at each nut
   (``leg*_force_n``, friction included), the nut speed (series-elastic legs; the leg length rate otherwise)
   and the leg lengths.
@@ -358,7 +358,7 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
 
 
 def read_run_logs(folder: str | Path) -> dict:
-    """The logs of a ``simulate``/``track`` output folder: ``closed_loop.npz``, else ``closed_loop.csv``.
+    """The logs of a ``simulate`` output folder: ``closed_loop.npz``, else ``closed_loop.csv``.
 
     Raises FileNotFoundError naming what is missing and ValueError for a file without the needed columns.
     """
@@ -385,8 +385,7 @@ def read_run_logs(folder: str | Path) -> dict:
             logs["actuator_speed_m_s"] = speed
         logs = {k: v for k, v in logs.items() if v is not None}
     else:
-        raise FileNotFoundError(f"{d}: no closed_loop.npz or closed_loop.csv (give a folder a simulate or track "
-                                f"run wrote)")
+        raise FileNotFoundError(f"{d}: no closed_loop.npz or closed_loop.csv (give a folder simulate wrote)")
     missing = [k for k in ("time_s", "actuator_forces_n", "leg_lengths_m") if k not in logs]
     if missing:
         raise ValueError(f"{d}: the run's logs lack {', '.join(missing)}")

@@ -5,8 +5,9 @@ Sources (:mod:`antenna_drake.sizing`):
 * ``--maneuver NAME`` (default ``paper``) or ``--config RUN`` (its scenario, overrides and maneuver): the
   closed-form model along the commanded motion (fast); with ``--closed-loop`` the same run is also simulated
   (the ``simulate`` closed loop: controller, sensors, the run's wind) and its logs sized.
-* ``--run-dir DIR``: a folder a ``simulate`` or ``track`` run wrote: its logs (``closed_loop.npz`` or
-  ``closed_loop.csv``) with its recorded scenario, and the closed form along its logged commanded motion.
+* ``--run-dir DIR``: a finished run's folder (as ``simulate`` writes it): its logs (``closed_loop.npz`` or
+  ``closed_loop.csv``) with the scenario recorded in ``metadata.json``, and the closed form along its logged
+  commanded motion.
 
 Load: ``--added-load-kg M`` adds a block to the scenario's payload, ``--load-kg M`` replaces its mass
 (both: exit 2); every output says which (``load_semantics``) and which reading of the paper's "10 t" it is.
@@ -43,8 +44,9 @@ def add_arguments(parser):
                         help="a run file or a shipped run's name (" + ", ".join(shipped_run_names()) + "): its "
                              "scenario and maneuver (and with --closed-loop its whole closed loop)")
     parser.add_argument("--run-dir", default=None, metavar="DIR",
-                        help="size the closed-loop run a simulate or track command wrote to DIR (its logs and "
-                             "recorded scenario); refuses --scenario/--set/--config/--maneuver and the load options")
+                        help="size a finished closed-loop run: a folder with closed_loop.npz (or closed_loop.csv) and "
+                             "metadata.json, as simulate writes (its logs and recorded scenario); refuses "
+                             "--scenario/--set/--config/--maneuver and the load options")
     parser.add_argument("--closed-loop", action="store_true",
                         help="also simulate the run (as simulate --config RUN would, no files) and size its logs")
     parser.add_argument("--added-load-kg", type=finite_float("--added-load-kg", 0.0, 1e6, lo_open=True), default=None,
@@ -74,9 +76,9 @@ def _check_args(args) -> None:
                              f"cannot change it (give one of them)")
         d = Path(args.run_dir)
         if not d.is_dir():
-            raise UsageError(f"--run-dir {d}: not a folder (give a folder a simulate or track run wrote)")
+            raise UsageError(f"--run-dir {d}: not a folder (give a folder simulate wrote)")
         if not ((d / "closed_loop.npz").is_file() or (d / "closed_loop.csv").is_file()):
-            raise UsageError(f"--run-dir {d}: no closed_loop.npz or closed_loop.csv (not a simulate or track output)")
+            raise UsageError(f"--run-dir {d}: no closed_loop.npz or closed_loop.csv (not a simulate output folder)")
         if not (d / "metadata.json").is_file():
             raise UsageError(f"--run-dir {d}: no metadata.json (the run's scenario and limits are recorded there)")
 
