@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 import scipy.linalg
+from scipy.optimize import minimize_scalar
 
 from antenna_drake import kinematics as kin
 
@@ -47,6 +48,7 @@ class DiscreteLoop:
     Ac, By : the controller's linearization (By from the 12 sensor readings).
     latency : L, sensor latency in periods.
     X0 : the operating pose.
+    A_cont, Bu_cont : the continuous plant and drives before the hold.
     """
 
     T: float
@@ -59,17 +61,21 @@ class DiscreteLoop:
     By: np.ndarray
     latency: int
     X0: np.ndarray
+    #: The continuous plant and drives (dx/dt = A x + B_u u) the hold discretized (for delays off the grid).
+    A_cont: np.ndarray | None = None
+    Bu_cont: np.ndarray | None = None
 
     @property
     def sizes(self) -> tuple[int, int, int]:
         return self.Phi.shape[0], 12 * self.latency, self.Ac.shape[0]
 
-    def matrices(self, open_leg: int | None = None):
+    def matrices(self, open_leg: int | None = None, open_legs=None):
         """(A, B_w, B_v, C_pose, C_u) of the loop; with ``open_leg`` that leg's command is cut.
 
         ``B_v`` injects a command into the drives (all six; with ``open_leg``
         the cut leg's drive gets only this); ``C_u`` is the controller's
-        command ``u[k] = C_u x[k]`` computed at step k.
+        command ``u[k] = C_u x[k]`` computed at step k. ``open_legs`` (a
+        sequence of legs) cuts several commands at once (all six: the open loop).
         """
         n_p, n_z, n_c = self.sizes
         n = n_p + n_z + n_c
@@ -85,6 +91,8 @@ class DiscreteLoop:
         Gu_fb = self.Gu.copy()
         if open_leg is not None:
             Gu_fb[:, open_leg] = 0.0
+        if open_legs is not None:
+            Gu_fb[:, list(open_legs)] = 0.0
         A = np.zeros((n, n))
         A[ic, ic] = self.Ac
         A[ic, iz] = self.By @ Z0
@@ -149,7 +157,7 @@ def discrete_loop(closed_loop, root_context) -> DiscreteLoop:
     zeros = np.zeros((xc0.size, 6))
     By = np.hstack([Bc.get("encoder_leg_lengths", zeros), Bc.get("load_cell_forces", zeros)])
     X0 = cl.plant.platform_pose(cl.plant.plant.GetMyContextFromRoot(root_context))
-    return DiscreteLoop(T, Phi, G[:, :6], G[:, 6:], Cy, Cp, Ac, By, L, X0)
+    return DiscreteLoop(T, Phi, G[:, :6], G[:, 6:], Cy, Cp, Ac, By, L, X0, A, Bu)
 
 
 class ModalResponse:
@@ -176,6 +184,10 @@ class ModalResponse:
 
     def __call__(self, z) -> np.ndarray:
         z = np.atleast_1d(np.asarray(z, complex))
+        if z.size <= 4:  # a few points (refinements): LAPACK triangular solves on the same Schur form
+            eye = np.eye(self.T.shape[0])
+            return np.stack([self.left @ scipy.linalg.solve_triangular(zi * eye - self.T, self.right)
+                             for zi in z]) + self.D
         n, m = self.right.shape
         K = z.size
         out = np.empty((K, self.left.shape[0], m), complex)
@@ -209,6 +221,30 @@ def _refine(fun, a: float, b: float) -> float:
     from scipy.optimize import brentq
 
     return float(brentq(fun, a, b, xtol=1e-12, rtol=1e-12))
+
+
+def refine_peak(fun, f: np.ndarray, values: np.ndarray, k: int | None = None) -> tuple[float, float]:
+    """(max, frequency) of ``fun(f)`` refined by a bounded scalar search around grid point k (default argmax).
+
+    The search runs on log f between the grid neighbours of k; the grid value is kept if it is higher.
+    """
+    k = int(np.argmax(values)) if k is None else int(k)
+    lo, hi = float(f[max(k - 1, 0)]), float(f[min(k + 1, f.size - 1)])
+    best = (float(values[k]), float(f[k]))
+    if hi > lo:
+        r = minimize_scalar(lambda lf: -fun(math.exp(lf)), bounds=(math.log(lo), math.log(hi)), method="bounded",
+                            options={"xatol": 1e-9})
+        if -float(r.fun) > best[0]:
+            best = (-float(r.fun), math.exp(float(r.x)))
+    return best
+
+
+def local_peaks(values: np.ndarray, rel: float = 0.0) -> list[int]:
+    """Grid indices of the interior local maxima of ``values`` at least ``rel`` times the largest (and the argmax)."""
+    v = np.asarray(values, float)
+    k = np.flatnonzero((v[1:-1] >= v[:-2]) & (v[1:-1] > v[2:])) + 1
+    keep = sorted(set(int(i) for i in k if v[i] >= rel * v.max()) | {int(np.argmax(v))})
+    return keep
 
 
 def margins(loop: DiscreteLoop, leg: int, f_min_hz: float = 0.01, num: int = 4000) -> dict:
@@ -245,9 +281,10 @@ def margins(loop: DiscreteLoop, leg: int, f_min_hz: float = 0.01, num: int = 400
     gm = min(gms, key=lambda g: abs(g[0])) if gms else (math.inf, math.nan)
     pm = min(pms) if pms else (math.inf, math.nan)
     S = 1.0 / np.abs(1.0 + H)
+    s_peak, s_hz = refine_peak(lambda x: 1.0 / abs(1.0 + L(x)), f, S)
     return {"gain_margin_db": gm[0], "gain_margin_hz": gm[1], "phase_margin_deg": pm[0],
-            "phase_margin_hz": pm[1], "sensitivity_peak_db": float(20 * np.log10(S.max())),
-            "sensitivity_peak_hz": float(f[int(np.argmax(S))]),
+            "phase_margin_hz": pm[1], "sensitivity_peak_db": float(20 * np.log10(s_peak)),
+            "sensitivity_peak_hz": s_hz,
             "phase_crossovers": [{"frequency_hz": fc, "gain_margin_db": g} for g, fc in sorted(gms, key=lambda x: x[1])],
             "gain_crossovers": [{"frequency_hz": fc, "phase_margin_deg": p} for p, fc in sorted(pms, key=lambda x: x[1])]}
 
@@ -265,11 +302,32 @@ def poles(loop: DiscreteLoop) -> list[dict]:
     return sorted(out, key=lambda p: p["frequency_hz"])
 
 
+def dc_gain(A: np.ndarray, b: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """y = C x of the discrete steady state x = A x + b (z = 1), exact.
+
+    States that nothing drives (a row of A equal to that of the identity, b = 0: an integrator switched
+    off) stay at rest, as the frequency response has them for z -> 1. The rest is balanced (states of
+    N, m and rad) and solved directly.
+    """
+    n = A.shape[0]
+    eye = np.eye(n)
+    held = np.all(A == eye, axis=1) & (b == 0)
+    keep = ~held
+    Ak = A[np.ix_(keep, keep)]
+    Ab, Tb = scipy.linalg.matrix_balance(Ak, permute=False)
+    x = np.zeros(n)
+    x[keep] = Tb @ np.linalg.solve(np.eye(int(keep.sum())) - Ab, np.linalg.solve(Tb, b[keep]))
+    return C @ x
+
+
 def disturbance_response(loop: DiscreteLoop, direction_deg: float, p_CCp_P, f_hz) -> dict:
-    """Pointing error per newton of horizontal force at the centre of pressure, over frequency.
+    """Pointing error per newton of horizontal force at the centre of pressure, over frequency, at DC and at peaks.
 
     Returns rotation error amplitudes (deg/N) per axis [roll, pitch, yaw] and
-    their maximum, and the position error (m/N), at the frequencies ``f_hz``.
+    their maximum, and the position error (m/N), at the frequencies ``f_hz``;
+    the same at DC (``dc_*``: the model solved at z = 1, exact); and the
+    resonance peaks of the largest rotation error (``peaks``: each local
+    maximum of the grid refined in frequency; ``peak_*``: the highest).
     """
     psi = math.radians(direction_deg)
     d = np.array([math.cos(psi), math.sin(psi), 0.0])
@@ -277,18 +335,43 @@ def disturbance_response(loop: DiscreteLoop, direction_deg: float, p_CCp_P, f_hz
     r = R @ np.asarray(p_CCp_P, float)
     wrench = np.r_[d, np.cross(r, d)]
     A, B_w, _, C_pose, _ = loop.matrices()
-    H = frequency_response(A, B_w @ wrench[:, None], C_pose, np.zeros((6, 1)), loop.T, f_hz)[:, :, 0]
+    b = B_w @ wrench[:, None]
+    f = np.asarray(f_hz, float)
+    resp = ModalResponse(A, b, C_pose, np.zeros((6, 1)))
+    H = resp(np.exp(1j * 2 * np.pi * np.atleast_1d(f) * loop.T))[:, :, 0]
     # To first order the rpy-coordinate deviations are the reported roll/pitch/yaw errors.
     rot = np.abs(H[:, 3:]) * 180 / np.pi
-    return {"frequencies_hz": np.asarray(f_hz, float).tolist(),
+    rot_max = rot.max(axis=1)
+    h_dc = dc_gain(A, b[:, 0], C_pose)
+    dc_rot = np.abs(h_dc[3:]) * 180 / np.pi
+
+    def max_rot(fr: float) -> float:
+        return float(np.abs(resp(np.exp(2j * np.pi * fr * loop.T))[0, 3:, 0]).max() * 180 / np.pi)
+
+    peaks = []
+    if f.size >= 3:
+        for k in local_peaks(rot_max, 0.01):
+            v, fk = refine_peak(max_rot, f, rot_max, k)
+            peaks.append({"frequency_hz": fk, "max_rotation_error_deg_per_n": v})
+    top = max(peaks, key=lambda p: p["max_rotation_error_deg_per_n"]) if peaks else \
+        {"frequency_hz": float(f[int(np.argmax(rot_max))]), "max_rotation_error_deg_per_n": float(rot_max.max())}
+    return {"frequencies_hz": f.tolist(),
             "rotation_error_deg_per_n": rot.tolist(),
-            "max_rotation_error_deg_per_n": rot.max(axis=1).tolist(),
-            "position_error_m_per_n": np.linalg.norm(np.abs(H[:, :3]), axis=1).tolist()}
+            "max_rotation_error_deg_per_n": rot_max.tolist(),
+            "position_error_m_per_n": np.linalg.norm(np.abs(H[:, :3]), axis=1).tolist(),
+            "dc_rotation_error_deg_per_n": dc_rot.tolist(), "dc_max_rotation_error_deg_per_n": float(dc_rot.max()),
+            "dc_position_error_m_per_n": float(np.linalg.norm(h_dc[:3])),
+            "peak_max_rotation_error_deg_per_n": top["max_rotation_error_deg_per_n"],
+            "peak_frequency_hz": top["frequency_hz"], "peaks": peaks}
 
 
 def analyse(closed_loop, root_context, *, direction_deg: float = 0.0, center_of_pressure_m=(0.0, 0.0, 0.25),
-            f_hz=None) -> dict:
-    """Stability, worst-leg margins, sensitivity peak, poles and wind-disturbance response (JSON-ready)."""
+            f_hz=None, drives: bool = True) -> dict:
+    """Stability, worst-leg margins, sensitivity peak, poles and wind-disturbance response (JSON-ready).
+
+    ``drives``: also the margins of all six drives broken at once
+    (:func:`antenna_drake.loop_analysis.margins.drive_margins`).
+    """
     loop = discrete_loop(closed_loop, root_context)
     p = poles(loop)
     stable = bool(max(q["magnitude_z"] for q in p) < 1.0)
@@ -299,11 +382,18 @@ def analyse(closed_loop, root_context, *, direction_deg: float = 0.0, center_of_
     f_hz = np.geomspace(0.01, 0.5 / loop.T * 0.98, 200) if f_hz is None else np.asarray(f_hz, float)
     dist = disturbance_response(loop, direction_deg, center_of_pressure_m, f_hz)
     lightest = min((q for q in p if q["frequency_hz"] > 1e-6), key=lambda q: q["damping_ratio"])
-    return {"stable": stable, "gain_margin_db": gm, "phase_margin_deg": pm,
-            "sensitivity_peak_db": max(m["sensitivity_peak_db"] for m in per_leg),
-            "worst_leg": worst + 1, "per_leg": per_leg, "closed_loop_poles": p,
-            "lightest_pole": lightest, "disturbance_response": dist, "control_period_s": loop.T,
-            "num_states": int(sum(loop.sizes))}
+    s_leg = max(per_leg, key=lambda m: m["sensitivity_peak_db"])
+    out = {"stable": stable, "gain_margin_db": gm, "phase_margin_deg": pm,
+           "gain_margin_hz": per_leg[worst]["gain_margin_hz"], "phase_margin_hz": per_leg[worst]["phase_margin_hz"],
+           "sensitivity_peak_db": s_leg["sensitivity_peak_db"], "sensitivity_peak_hz": s_leg["sensitivity_peak_hz"],
+           "worst_leg": worst + 1, "per_leg": per_leg, "closed_loop_poles": p,
+           "lightest_pole": lightest, "disturbance_response": dist, "control_period_s": loop.T,
+           "num_states": int(sum(loop.sizes))}
+    if drives:
+        from antenna_drake.loop_analysis.margins import drive_margins
+
+        out.update(drive_margins(loop))
+    return out
 
 
 def build_loop_model(scenario, controller=None, *, sensors=None, structural_damping_ratio: float = 0.02,
@@ -311,6 +401,7 @@ def build_loop_model(scenario, controller=None, *, sensors=None, structural_damp
     """(closed loop, root context, setup) at rest at ``pose`` (default home), built as ``simulate`` builds it.
 
     A pose other than home is held after a 1 ms move to it (the context's time is set after the move).
+    ``setup["static_drive_forces_n"]``: the drive forces that hold the pose (N).
     """
     from antenna_drake.config.maneuver import Maneuver
     from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
@@ -328,8 +419,9 @@ def build_loop_model(scenario, controller=None, *, sensors=None, structural_damp
     ctx = cl.diagram.CreateDefaultContext()
     if pose is not None:
         ctx.SetTime(1.0)
-    cl.initialize(ctx, X)
-    return cl, ctx, {"bushing_stiffness_n_per_m": k_b, "leg_damping_n_s_per_m": c, "pose": X}
+    init = cl.initialize(ctx, X)
+    return cl, ctx, {"bushing_stiffness_n_per_m": k_b, "leg_damping_n_s_per_m": c, "pose": X,
+                     "static_drive_forces_n": np.asarray(init["actuator_forces_n"], float)}
 
 
 def bode_table(loop: DiscreteLoop, leg: int, f_hz) -> dict:
