@@ -1,7 +1,7 @@
 """Closed-loop requirements (issue 12) on the series-elastic plant with sensors, and the first round's plant.
 
 Requirement runs (the issue's numbers, never tuned to): the `paper` maneuver with 20 m/s wind, the
-controller's model 20 % heavy and sensor noise on, for paper_calibrated and paper_10t; the `hold`
+controller's model wrong (20 % heavy, legs 10 % soft, joints 50 um off) and sensor noise on, for paper_calibrated and paper_10t; the `hold`
 maneuver against a steady 20 m/s wind (integral action, and the P-only figure beside it).
 """
 
@@ -42,12 +42,19 @@ def _run(name, case):
     return r
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_calibrated", "paper_10t"])
 def test_paper_maneuver_in_20_m_s_wind_with_model_error_and_noise_meets_the_paper_bound(name):
     r = _run(name, "requirement")
     s = r.summary
     assert r.complete and s["leg_model"] == "series_elastic" and s["controller"] == "cascade"
-    assert s["max_tracking_error_deg"] <= PAPER_BOUND_DEG
+    # Judged at the beam: the angle between the commanded and the actual dish axis, against the paper's bound
+    # (no frequency in these runs). The largest roll/pitch/yaw component is reported beside it.
+    assert s["pointing_requirement_deg"] == PAPER_BOUND_DEG and s["requirement_source"] == "paper"
+    assert s["max_boresight_error_deg"] <= PAPER_BOUND_DEG and s["meets_requirement"]
+    assert s["max_boresight_error_deg"] <= s["max_rotation_angle_deg"] * (1 + 1e-9)  # the axis moves less than R
+    me = s["model_error"]  # the run's model error (the minimum set of the requirement)
+    assert me["leg_stiffness"] <= -0.1 and me["joint_position_m"] >= 5e-5 and me["payload_mass"] >= 0.2
     assert not s["saturated"]
     # The 20 m/s wind was acting: the logged force averages the steady (gust-free) force of the wind model
     # along the logged poses within 25 % of its size (2 s of gusts average out only roughly: 13 % seen).
@@ -85,12 +92,15 @@ def test_cli_config_takes_a_shipped_run_by_name(tmp_path, capsys):
     assert "no shipped run of that name" in err and "hold_wind20" in err and not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_integral_action_removes_the_steady_wind_offset():
-    """Issue requirement: final_tracking_error_deg <= 0.005 after 3 s of steady 20 m/s wind; P-only is far worse."""
+    """Final boresight error (mean over the last 0.2 s) <= 0.005 deg after 3 s of steady 20 m/s wind; P-only is far
+    worse."""
     i = _run("paper_calibrated", "hold_integral").summary
     p = _run("paper_calibrated", "hold_p_only").summary
-    assert i["final_tracking_error_deg"] <= 0.005
-    assert p["final_tracking_error_deg"] >= 10 * i["final_tracking_error_deg"]
+    assert i["final_window_s"] == 0.2
+    assert i["final_boresight_error_deg"] <= 0.005
+    assert p["final_boresight_error_deg"] >= 10 * i["final_boresight_error_deg"]
     assert p["final_position_error_m"] > 1e-5  # the wind pushes the P-only loop off by tens of microns
 
 
@@ -104,6 +114,7 @@ def test_paper_law_acting_through_series_elastic_legs_goes_unstable():
     assert f.time_s < 1.0 and e.value.result.summary["max_tracking_error_deg"] > 10 * PAPER_BOUND_DEG / 10
 
 
+@pytest.mark.slow
 def test_first_round_plant_and_law_are_kept_for_comparison():
     """ideal_force legs + exact state: the first round's tiny error, and the leg PD law >= 10 x worse."""
     id_ = _run("paper_k1", "legacy_nominal").summary
@@ -112,6 +123,7 @@ def test_first_round_plant_and_law_are_kept_for_comparison():
     assert pd["max_tracking_error_deg"] >= 10 * id_["max_tracking_error_deg"]
 
 
+@pytest.mark.slow
 def test_cli_simulate_writes_logs_and_refuses_non_empty_folder(tmp_path, capsys):
     from antenna_drake.cli import main
 
@@ -191,6 +203,7 @@ def test_cli_bad_arguments_name_the_option(argv, msg, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_meshcat_option_writes_self_contained_animation(tmp_path):
     """--meshcat is optional and headless: it records the run and writes one HTML file."""
     import subprocess

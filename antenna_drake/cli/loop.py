@@ -100,6 +100,7 @@ def run(args) -> CommandResult:
         pose_margins,
         workspace_poses,
     )
+    from antenna_drake.progress import progress_enabled, stages
 
     pose_set = args.maneuver is not None or args.workspace_grid is not None
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
@@ -123,21 +124,28 @@ def run(args) -> CommandResult:
         kin.require_in_workspace(scenario.geometry(), np.array([p["X"] for p in poses]), "workspace grid pose")
         set_info = {"workspace_grid": args.workspace_grid, "half_range_deg": WORKSPACE_HALF_RANGE_DEG}
     try:
-        if pose_set:
-            cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
+        # weights: the analysis (margins of six legs and of all drives, poles, disturbance response) takes most
+        # of the time; over a pose set, each pose a model and an analysis
+        names = ["model", "analysis"] if not pose_set else ["model", "poses", "worst pose"]
+        weights = (1, 20) if not pose_set else (1, 21 * len(poses), 1)
+        with stages(names, "loop", progress_enabled(args), weights=weights) as bar:
+            with bar.stage("model"):
+                cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
             T = float(cl.controller.period_s)
             f = np.geomspace(0.01, 0.49 / T, args.num_frequencies)
-            pm = pose_margins(scenario, cfg, poses, model_scale=args.model_scale,
-                              direction_deg=args.wind_direction_deg, f_hz=f)
-            r = pm["analysis"]
-            X_w = poses[pm["worst_pose_index"]]["X"]
-            cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale,
-                                              pose=None if np.allclose(X_w, scenario.home_pose) else X_w)
-        else:
-            cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale)
-            T = float(cl.controller.period_s)
-            f = np.geomspace(0.01, 0.49 / T, args.num_frequencies)
-            r = analyse(cl, ctx, direction_deg=args.wind_direction_deg, f_hz=f)
+            if pose_set:
+                with bar.stage("poses", total=len(poses)) as count:
+                    pm = pose_margins(scenario, cfg, poses, model_scale=args.model_scale,
+                                      direction_deg=args.wind_direction_deg, f_hz=f,
+                                      progress=lambda i, n: count.set(i))
+                r = pm["analysis"]
+                X_w = poses[pm["worst_pose_index"]]["X"]
+                with bar.stage("worst pose"):
+                    cl, ctx, setup = build_loop_model(scenario, cfg, model_scale=args.model_scale,
+                                                      pose=None if np.allclose(X_w, scenario.home_pose) else X_w)
+            else:
+                with bar.stage("analysis"):
+                    r = analyse(cl, ctx, direction_deg=args.wind_direction_deg, f_hz=f)
     except ValueError as e:
         raise UsageError(str(e)) from None
     drive_keys = ("disk_margin_db", "disk_margin_deg", "disk_margin_alpha", "disk_margin_hz", "delay_margin_ms",
