@@ -192,7 +192,8 @@ def test_short_control_study_writes_consistent_tables(tmp_path):
     out = tmp_path / "c"
     summary = reproduce.run(reproduce.ReproduceOptions(out=out, short=True, only=("control",)))
     files = {p.name for p in out.iterdir()}
-    for t in ("tracking_error", "control_margins", "pointing_budget", "operating_envelope", "envelope_validation"):
+    for t in ("tracking_error", "control_margins", "control_pose_margins", "pointing_budget", "operating_envelope",
+              "envelope_validation"):
         assert {f"{t}.csv", f"{t}.md"} <= files, t
     for fig in ("fig12_tracking_error", "control_loop_bode", "control_disturbance_response", "pointing_budget",
                 "operating_envelope"):
@@ -209,6 +210,16 @@ def test_short_control_study_writes_consistent_tables(tmp_path):
     margins = list(csv.DictReader((out / "control_margins.csv").open()))
     law = {r["controller"]: r for r in margins if r["scenario"] == "paper_calibrated"}
     assert law["cascade"]["stable"] == "True" and law["inverse_dynamics"]["stable"] == "False"
+    # all drives at once: a disk inside the gain interval; the pose table agrees with the summary
+    cas = law["cascade"]
+    assert float(cas["gain interval low (dB)"]) < -float(cas["all drives: disk margin (+-dB)"]) < 0
+    pm = c["pose_margins"]["paper_calibrated: maneuver"]
+    row = next(r for r in csv.DictReader((out / "control_pose_margins.csv").open())
+               if r["scenario"] == "paper_calibrated" and r["pose set"] == "maneuver")
+    assert float(row["disk margin (+-deg)"]) == pytest.approx(pm["disk_margin_deg"], rel=1e-3)
+    assert float(row["delay margin (ms)"]) == pytest.approx(pm["delay_margin_ms"], rel=1e-3)
+    assert row["meets the margin requirement"] == str(pm["disk_margin_db"] >= 6 and pm["disk_margin_deg"] >= 40
+                                                      and pm["delay_margin_ms"] >= 2e3 * pm["control_period_s"])
     json.dumps(c)  # the summary is JSON-ready
 
 

@@ -144,3 +144,27 @@ def test_loop_command_json_and_csv(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "antenna_drake.cli", "loop", "--out", str(tmp_path / "x.txt")],
                          capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "unknown extension" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_simulated_pulse_response_is_the_linear_loop_s(calibrated_loop):
+    """The loop analysed is the loop simulated: the pitch error after a two-period force pulse at the centre of
+    pressure, simulated (Drake, nonlinear plant, the controller's update) and predicted by the linear sampled
+    loop (x[k+1] = A x[k] + B_w w[k]) sample by sample."""
+    s, cl, ctx, lp = calibrated_loop
+    amp = 2000.0
+    res = _sim(s, _SineForce(amp, 0.0, 1e-3, pulse=True), 0.3)
+    t = res.logs["time_s"]
+    e_sim = res.logs["rpy_error_rad"][:, 1]
+    A, B_w, _, C_pose, _ = lp.matrices()
+    w = np.r_[amp, 0.0, 0.0, np.cross(R_CP, [amp, 0.0, 0.0])]
+    k_log = np.rint(t / lp.T).astype(int)
+    n = int(k_log.max()) + 1
+    x = np.zeros(A.shape[0])
+    e_lin = np.empty(n)
+    for k in range(n):
+        e_lin[k] = -(C_pose[4] @ x)  # desired minus true pitch
+        x = A @ x + B_w @ (w if k * lp.T < 0.0015 else np.zeros(6))
+    e_lin = e_lin[k_log]
+    peak = np.abs(e_lin).max()
+    assert peak > 1e-6  # a visible response (rad)
+    assert np.abs(e_sim - e_lin).max() < 0.03 * peak

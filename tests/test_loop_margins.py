@@ -8,7 +8,6 @@ import sys
 import control
 import numpy as np
 import pytest
-import scipy.linalg
 
 from antenna_drake.loop_analysis import loop as L
 from antenna_drake.loop_analysis import margins as M
@@ -62,21 +61,25 @@ def test_drive_loop_response_equals_direct_solves(home):
     np.testing.assert_allclose(dl.response(f[:2]), dl.response(f)[:2], rtol=1e-9)  # the few-point path
 
 
-def test_disk_margin_matches_python_control_disk_margins(tilted):
-    """python-control (SLICOT AB13MD's mu bound) on the balanced loop, at and around our worst frequency."""
-    _, lp, dl = tilted
+def test_one_leg_disk_margin_matches_python_control_disk_margins(tilted):
+    """python-control's disk_margins on one leg's loop (the other five closed), balanced realization, around our
+    worst frequency: the disk formulas, the refinement in frequency and the 1 x 1 case of the mu bound."""
+    _, lp, _ = tilted
+    dl = M.drive_loop(lp, leg=2)
     dm = M.disk_margin(dl)
-    Lss = control.ss(dl.A, dl.B, dl.C, np.zeros((6, 6)), dl.T)
+    Lss = control.ss(dl.A, dl.B, dl.C, np.zeros((1, 1)), dl.T)
     f = dm["frequency_hz"] * np.linspace(0.97, 1.03, 7)
     DM, DGM, DPM = control.disk_margins(Lss, 2 * np.pi * f, skew=0.0, returnall=True)
-    assert DM[3] == pytest.approx(dm["alpha"], rel=2e-4)
-    assert DGM[3] == pytest.approx(dm["gain_high_db"], rel=1e-3) and DPM[3] == pytest.approx(dm["phase_deg"], rel=1e-3)
-    assert DM.min() >= dm["alpha"] * (1 - 2e-4)  # ours is the minimum (refined in frequency)
+    assert DM[3] == pytest.approx(dm["alpha"], rel=1e-5)
+    assert DGM[3] == pytest.approx(dm["gain_high_db"], rel=1e-4) and DPM[3] == pytest.approx(dm["phase_deg"], rel=1e-4)
+    assert DM.min() >= dm["alpha"] * (1 - 1e-6)  # ours is the minimum (refined in frequency)
     # the balanced disk of size alpha: +-dB and +-deg from alpha alone
     a = dm["alpha"]
     assert dm["gain_high_db"] == pytest.approx(20 * math.log10((1 + a / 2) / (1 - a / 2)), rel=1e-12)
     assert dm["gain_low_db"] == pytest.approx(-dm["gain_high_db"], rel=1e-12)
     assert dm["phase_deg"] == pytest.approx(math.degrees(2 * math.atan(a / 2)), rel=1e-9)
+    # breaking one leg leaves five loops closed: all six at once have the smaller margin
+    assert M.disk_margin(M.drive_loop(lp))["alpha"] < a
 
 
 def test_skew_one_unstructured_margin_is_min_singular_value_of_i_plus_l(home, tilted):

@@ -59,7 +59,7 @@ class DriveLoop:
     Attributes
     ----------
     A, B, C : the open loop ``A_o``, ``B_v`` (6 inputs: the injected commands, N) and ``-C_u`` (6 outputs,
-        the controller's commands, N), after a diagonal similarity that balances A.
+        the controller's commands, N), after a diagonal similarity that balances A (1 x 1 for one leg).
     T : control period, s.
     loop : the :class:`~antenna_drake.loop_analysis.loop.DiscreteLoop` it was cut from.
     """
@@ -73,7 +73,7 @@ class DriveLoop:
     def __post_init__(self):
         from antenna_drake.loop_analysis.loop import ModalResponse
 
-        self._resp = ModalResponse(self.A, self.B, self.C, np.zeros((6, 6)))
+        self._resp = ModalResponse(self.A, self.B, self.C, np.zeros((self.C.shape[0], self.B.shape[1])))
 
     def response(self, f_hz) -> np.ndarray:
         """L(e^{j 2 pi f T}) (K, 6, 6) at the frequencies ``f_hz``."""
@@ -81,16 +81,23 @@ class DriveLoop:
         return self._resp(np.exp(2j * np.pi * f * self.T))
 
     def closed(self, gain: float = 1.0) -> np.ndarray:
-        """The closed loop's A with a common gain ``gain`` on the six commands (1: the nominal loop)."""
+        """The closed loop's A with a common gain ``gain`` on the cut commands (1: the nominal loop)."""
         return self.A - gain * self.B @ self.C
 
     def grid(self, num: int = NUM_GRID) -> np.ndarray:
         return np.geomspace(F_MIN_HZ, 0.5 / self.T * (1 - 1e-9), num)
 
 
-def drive_loop(loop) -> DriveLoop:
-    """The :class:`DriveLoop` of a :class:`~antenna_drake.loop_analysis.loop.DiscreteLoop`."""
-    A, _, B_v, _, C_u = loop.matrices(open_legs=range(kin.NUM_LEGS))
+def drive_loop(loop, leg: int | None = None) -> DriveLoop:
+    """The :class:`DriveLoop` of a :class:`~antenna_drake.loop_analysis.loop.DiscreteLoop` (all six drives cut).
+
+    ``leg``: only that leg's command cut (1 x 1, the other five closed; its classical loop).
+    """
+    if leg is None:
+        A, _, B_v, _, C_u = loop.matrices(open_legs=range(kin.NUM_LEGS))
+    else:
+        A, _, B_v, _, C_u = loop.matrices(open_leg=leg)
+        B_v, C_u = B_v[:, leg:leg + 1], C_u[leg:leg + 1]
     Ab, Tb = scipy.linalg.matrix_balance(A, permute=False)
     return DriveLoop(Ab, np.linalg.solve(Tb, B_v), -C_u @ Tb, float(loop.T), loop)
 
@@ -129,6 +136,8 @@ def mu_upper_bound(M: np.ndarray) -> tuple[float, np.ndarray]:
     """
     M = np.asarray(M, complex)
     n = M.shape[0]
+    if n == 1:
+        return float(abs(M[0, 0])), np.ones(1)
     x0 = np.zeros(n - 1)  # d_0 = 1 fixes the scale
 
     def fun(x):

@@ -130,6 +130,7 @@ def pose_margins(scenario, controller, poses: list[dict], *, model_scale: float 
     out["poses"] = records
     out["unholdable_poses"] = unholdable
     out["analysis"] = full[w]
+    out["control_period_s"] = full[w]["control_period_s"]
     out["worst_pose_index"] = index[w]
     return out
 

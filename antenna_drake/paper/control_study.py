@@ -35,6 +35,10 @@ OTHER_LAWS = ("inverse_dynamics", "pd_legs")
 #: Maneuver fractions of the frozen linear models in the study (1.2 % of the wind term's roll peak against
 #: 0.3 % with five: antenna_drake.loop_analysis.loop_response).
 STUDY_NODES = (0.0, 0.5, 1.0)
+#: Poses of the pose-margin table: along the paper maneuver, and N of the N x N workspace grid.
+POSE_SET_SIZES = {"maneuver": 5, "workspace": 3}
+#: The margin requirement at every pose: balanced disk margin (dB, deg) and delay margin (control periods).
+DISK_MARGIN_DB_REQUIRED, DISK_MARGIN_DEG_REQUIRED, DELAY_MARGIN_PERIODS_REQUIRED = 6.0, 40.0, 2.0
 #: Speeds (m/s) printed in the envelope table.
 TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
 
@@ -102,19 +106,78 @@ def loop_entry(name: str, law: str) -> dict:
     if not stable:
         entry["unstable_pole"] = worst
         out["row"] = [name, law, False, worst["magnitude_z"], *[math.nan] * 6, worst["frequency_hz"],
-                      worst["damping_ratio"], f1, ki]
+                      worst["damping_ratio"], f1, ki, *[math.nan] * 7]
         return out
     f = np.geomspace(0.01, 0.49 / lp.T, 200)
     a = L.analyse(cl, ctx, f_hz=f)
     per = a["per_leg"][a["worst_leg"] - 1]
     light = a["lightest_pole"]
+    gi = a["gain_margin_interval_db"] or [math.nan, math.nan]
     out["row"] = [name, law, True, worst["magnitude_z"], a["worst_leg"], a["gain_margin_db"], per["gain_margin_hz"],
                   a["phase_margin_deg"], per["phase_margin_hz"], a["sensitivity_peak_db"], light["frequency_hz"],
-                  light["damping_ratio"], f1, ki]
-    entry.update({k: a[k] for k in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak_db", "worst_leg")},
+                  light["damping_ratio"], f1, ki, _num(a["disk_margin_db"]), _num(a["disk_margin_deg"]),
+                  _num(a["disk_margin_hz"]), _num(a["delay_margin_ms"]), _num(gi[0]), _num(gi[1]),
+                  a["open_loop_unstable_poles"]]
+    entry.update({k: a[k] for k in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak_db", "worst_leg",
+                                    "disk_margin_db", "disk_margin_deg", "delay_margin_ms", "gain_margin_interval_db",
+                                    "open_loop_unstable_poles")},
                  lightest_pole=light)
     out.update(bode=L.bode_table(lp, a["worst_leg"] - 1, f), marks=per, disturbance=a["disturbance_response"])
     return out
+
+
+def _num(x) -> float:
+    return math.nan if x is None else float(x)
+
+
+def pose_entry(name: str, pose_set: str) -> dict:
+    """The cascade's margins over ``pose_set`` (``maneuver``: the paper move; ``workspace``: the roll/pitch grid)."""
+    from antenna_drake.config.controllers import default_controller_config
+    from antenna_drake.config.maneuver import get_maneuver
+    from antenna_drake.loop_analysis.pose_margins import maneuver_poses, pose_margins, workspace_poses
+    from antenna_drake.scenario import load_scenario
+
+    s = load_scenario(name)
+    poses = (maneuver_poses(get_maneuver("paper"), s.home_pose, POSE_SET_SIZES["maneuver"]) if pose_set == "maneuver"
+             else workspace_poses(s.home_pose, POSE_SET_SIZES["workspace"]))
+    r = pose_margins(s, default_controller_config("cascade"), poses, f_hz=np.geomspace(0.01, 490.0, 20))
+    r.pop("analysis")
+    return r
+
+
+def _pose_rows(entries: dict) -> list:
+    rows = []
+    for (name, pose_set), r in entries.items():
+        w = r["worst_pose"]
+        gi = r["gain_margin_interval_db"] or [math.nan, math.nan]
+        dm, deg = _num(r["disk_margin_db"]), _num(r["disk_margin_deg"])
+        period_ms = 1e3 * r["control_period_s"]
+        de = _num(r["delay_margin_ms"])
+        ok = bool(dm >= DISK_MARGIN_DB_REQUIRED and deg >= DISK_MARGIN_DEG_REQUIRED
+                  and de >= DELAY_MARGIN_PERIODS_REQUIRED * period_ms and not r["unholdable_poses"])
+        where = (f"roll {w['roll_deg']:.3g}, pitch {w['pitch_deg']:.3g}, yaw {w['yaw_deg']:.3g} deg"
+                 + ("" if w["t_s"] is None else f", t {w['t_s']:.3g} s"))
+        rows.append([name, pose_set, len(r["poses"]), dm, deg, where, de, de / period_ms, gi[0], gi[1],
+                     r["open_loop_unstable_poles"], len(r["unholdable_poses"]), ok])
+    return rows
+
+
+def _pose_table(rows) -> Table:
+    return Table(
+        "control_pose_margins",
+        "Margins of all six drives at once over the paper maneuver and the roll/pitch workspace grid "
+        "(antenna-drake loop --maneuver paper / --workspace-grid N): the worst value over the poses",
+        ["scenario", "pose set", "poses", "disk margin (+-dB)", "disk margin (+-deg)", "worst disk-margin pose",
+         "delay margin (ms)", "delay margin (periods)", "gain interval low (dB)", "gain interval high (dB)",
+         "open-loop unstable poles", "poses beyond the drive force limit", "meets the margin requirement"],
+        rows,
+        note=f"Predicted: the loop frozen at rest at each pose (maneuver: {POSE_SET_SIZES['maneuver']} poses at equal "
+             f"times over the move; workspace: {POSE_SET_SIZES['workspace']} x {POSE_SET_SIZES['workspace']} grid "
+             f"over +-20 deg roll and pitch, yaw 0). Requirement: balanced disk margin >= "
+             f"{DISK_MARGIN_DB_REQUIRED:g} dB and >= {DISK_MARGIN_DEG_REQUIRED:g} deg, delay margin >= "
+             f"{DELAY_MARGIN_PERIODS_REQUIRED:g} control periods at every pose. A pose whose static drive forces "
+             "exceed the drive limit cannot be held and is counted apart (docs/loop_margins.md).",
+        digits=4)
 
 
 def _margins_table(rows) -> Table:
@@ -125,7 +188,9 @@ def _margins_table(rows) -> Table:
         ["scenario", "controller", "stable", "max abs(z)", "worst leg", "gain margin (dB)", "at (Hz)",
          "phase margin (deg)",
          "at (Hz)", "sensitivity peak (dB)", "lightest / unstable pole (Hz)", "its damping ratio",
-         "first locked-actuator mode (Hz)", "pointing integral gain (1/s)"],
+         "first locked-actuator mode (Hz)", "pointing integral gain (1/s)", "all drives: disk margin (+-dB)",
+         "disk margin (+-deg)", "at (Hz)", "delay margin (ms)", "gain interval low (dB)", "gain interval high (dB)",
+         "open-loop unstable poles"],
         rows,
         note="Predicted: the exact linear sampled loop (Drake linearization of plant and drives, the controller's "
              "update linearised, 1 kHz hold, one sample of sensor latency) at the initial position, the "
@@ -302,13 +367,16 @@ def study_control(opt) -> Section:
     linear: dict[str, Any] = {f"loop:{n}:{law}": functools.partial(loop_entry, n, law) for n in margin_names
                               for law in laws}
     for name in payloads:
+        for pose_set in ("maneuver",) if short else ("maneuver", "workspace"):
+            linear[f"poses:{name}:{pose_set}"] = functools.partial(pose_entry, name, pose_set)
         for label, ctrl in (("cascade", None), ("cascade without integral action", _p_only()))[:1 if short else 2]:
             linear[f"path:{name}:{label}"] = functools.partial(
                 build_path_loop, load_scenario(name), setup.maneuver, ctrl, sensors=setup.sensors,
                 model_scale=setup.model_scale, nodes=setup.nodes)
     # Simulations first (the longest tasks), then the linear analyses, on opt.workers processes.
     done = run_batch(_run_specs(short, setup), opt.workers, linear).results()
-    runs = {k: v for k, v in done.items() if not k.startswith(("loop:", "path:"))}
+    runs = {k: v for k, v in done.items() if not k.startswith(("loop:", "path:", "poses:"))}
+    pose_sets = {tuple(k.split(":")[1:]): v for k, v in done.items() if k.startswith("poses:")}
     entries = {tuple(k.split(":")[1:]): v for k, v in done.items() if k.startswith("loop:")}
     path = {tuple(k.split(":")[1:]): v for k, v in done.items() if k.startswith("path:")}
     loop_rows = [e["row"] for e in entries.values()]
@@ -337,7 +405,8 @@ def study_control(opt) -> Section:
 
     tracking = _tracking_table(_tracking_rows(runs, budgets, loops, BOUND, setup))
     env_t, val_t = _envelope_tables(envelopes, loops, path, BOUND)
-    tables = [tracking, _margins_table(loop_rows), _budget_table(budgets, BOUND), env_t, val_t]
+    tables = [tracking, _margins_table(loop_rows), _pose_table(_pose_rows(pose_sets)), _budget_table(budgets, BOUND),
+              env_t, val_t]
     heads = [runs[f"{n}:total"] for n in payloads] + [runs[k] for k in runs if k.startswith("paper_k1:first")]
     titles = [f"{n}: cascade, series-elastic legs" for n in payloads] + ["paper_k1: first round (ideal legs, exact "
                                                                         "state, Fig. 11 law)"]
@@ -350,7 +419,9 @@ def study_control(opt) -> Section:
     summary = {"max_tracking_error_deg": {f"{r[0]}: {r[2]}": r[7] for r in tracking.rows if np.isfinite(r[7])},
                "budget": {n: b.summary() for n, b in budgets.items()},
                "envelope": {f"{n}: {c}": e.summary() for (n, c), e in envelopes.items()},
-               "loop": loops, "simulation_wall_time_s": {k: r.wall_time_s for k, r in runs.items()}}
+               "loop": loops, "pose_margins": {f"{n}: {p}": {k: v for k, v in r.items() if k != "poses"}
+                                                for (n, p), r in pose_sets.items()},
+               "simulation_wall_time_s": {k: r.wall_time_s for k, r in runs.items()}}
     return Section("Closed-loop pointing control (paper Sec. 5, Figs. 11-12)", text, tables, figs, summary)
 
 
