@@ -94,6 +94,7 @@ def test_sensors_read_with_the_stated_scale_and_growth(cal):
     np.testing.assert_array_equal(wrong["imu_attitude"], exact["imu_attitude"])
 
 
+@pytest.mark.slow
 def test_hold_settles_where_the_models_kinematics_put_it(cal):
     """Joint positions and thermal growth the controller does not know: the integral drives its estimate
     (the model's forward kinematics of the encoder lengths) to the desired pose, so the true pose settles at
@@ -129,6 +130,7 @@ def test_model_scale_and_payload_mass_together_are_refused(tmp_path):
         load_run_config(p)
 
 
+@pytest.mark.slow
 def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
     from antenna_drake.cli import main
     from antenna_drake.control.simulate import simulate_run
@@ -138,6 +140,7 @@ def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
                  "--model-error", "leg_stiffness=-0.1", "--model-error", "joint_position_m=5e-5"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["model_error"]["leg_stiffness"] == -0.1 and d["model_error"]["joint_position_m"] == 5e-5
+    assert d["limit_cycle"]["analysed"] is False  # 0.05 s: no settled window to look at
     meta = json.loads((out / "metadata.json").read_text())
     rerun_file = tmp_path / "rerun.yaml"
     rerun_file.write_text(meta["run_config_yaml"])
