@@ -1,7 +1,8 @@
 # Two commands do all set-up on a fresh machine with Python 3.11, 3.12 or 3.13:
 #   make reproduce   runs the main job (creates .venv when missing)
 #   make test        runs the test suite (creates .venv when missing; installs Debian's chromium for the
-#                    browser test when it is missing and this runs as root with apt-get)
+#                    browser test and Debian's octave for the export test when they are missing and this runs
+#                    as root with apt-get)
 # The interpreter for a new venv is the first of python3.11, python3.12, python3.13, python3 that runs and
 # reports 3.11-3.13 (tools/find-python, which also looks at installed pyenv versions); PYTHON=... overrides it.
 # VENV=... chooses another venv folder (CI uses .venv for 3.11 and .venv-3.12 for 3.12).
@@ -22,7 +23,7 @@ LOCK   := requirements/lock.txt
 PIP_VERSION := 26.3.1
 UV_VERSION  := 0.13.15
 
-.PHONY: reproduce test test-fast lint lint-only venv browser python-check clean lock drift mutation
+.PHONY: reproduce test test-fast lint lint-only venv browser octave python-check clean lock drift mutation
 
 $(BIN)/.installed: pyproject.toml $(LOCK) | python-check
 	@if [ ! -x $(BIN)/python ]; then \
@@ -79,7 +80,21 @@ browser:
 	    echo "chromium is missing and cannot be installed here (needs root and apt-get): the browser test will fail (ANTENNA_DRAKE_SKIP_BROWSER_TEST=1 skips it)"; \
 	fi
 
-test: lint browser
+# Debian's Octave and its control package for tests/test_loop_export.py (the exported loop read by Octave);
+# skipped, not failed, where it cannot be installed (about 1.5 min once with apt-get).
+octave:
+	@if command -v octave-cli >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing Debian's octave and octave-control for the Octave export test (apt-get)"; \
+	    export DEBIAN_FRONTEND=noninteractive; \
+	    apt-get install -y -qq --no-install-recommends octave octave-control >/dev/null 2>&1 || \
+	        { apt-get update -qq && apt-get install -y -qq --no-install-recommends octave octave-control >/dev/null; } || \
+	        echo "could not install octave: the Octave export test is skipped"; \
+	else \
+	    echo "octave-cli is missing and cannot be installed here (needs root and apt-get): the Octave export test is skipped"; \
+	fi
+
+test: lint browser octave
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 test-fast: lint

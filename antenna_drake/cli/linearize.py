@@ -26,6 +26,11 @@ def add_arguments(parser):
     parser.add_argument("--closed-loop", action="store_true",
                         help="the sampled closed loop with --controller (discrete, Ts = control period) "
                              "instead of the open-loop plant")
+    parser.add_argument("--loop-break", type=_loop_break, default=None, metavar="drives|legN",
+                        help="with --closed-loop: write the loop transfer L instead, broken where antenna-drake loop "
+                             "breaks it: legN (N = 1..6, numbered as loop's worst_leg; single input and output, "
+                             "MATLAB/Octave margin(sys) gives loop's margins) or drives (all six drive commands, "
+                             "6 x 6); feedback(L, 1) / feedback(L, eye(6)) is the closed loop")
     parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
                         help="controller of --closed-loop (default: the scenario's controller section, else cascade): " + ", ".join(controller_names()))
     parser.add_argument("--actuators", choices=("free", "locked"), default=None,
@@ -36,6 +41,18 @@ def add_arguments(parser):
     parser.add_argument("--force", action="store_true",
                         help="replace an existing --out file that antenna-drake linearize wrote (never any other)")
     add_json_argument(parser)
+
+
+def _loop_break(text: str) -> str:
+    import argparse
+
+    from antenna_drake.loop_analysis.loop_transfer import parse_loop_break
+
+    try:
+        leg = parse_loop_break(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix(f"--loop-break {text}: ")) from None
+    return "drives" if leg is None else f"leg{leg + 1}"
 
 
 def _check_replaceable(path) -> None:
@@ -66,6 +83,9 @@ def run(args) -> CommandResult:
     if args.controller is not None and not args.closed_loop:
         raise UsageError(f"--controller {args.controller} applies to --closed-loop only (the open-loop plant has no "
                          "controller); add --closed-loop or leave --controller out")
+    if args.loop_break is not None and not args.closed_loop:
+        raise UsageError(f"--loop-break {args.loop_break} applies to --closed-loop only (the loop it breaks is the "
+                         "controller's); add --closed-loop")
     if args.closed_loop and args.actuators == "locked":
         raise UsageError("--closed-loop with --actuators locked: the closed loop drives the actuators; "
                          "leave --actuators out (the loop's plant has free, series-elastic drives)")
@@ -76,7 +96,12 @@ def run(args) -> CommandResult:
         if args.closed_loop:
             cfg = controller_config_for(args.controller, scenario)
             args.controller = controller_name_of(cfg)
-            model = lm.closed_loop_model(scenario, X, cfg)
+            if args.loop_break is not None:
+                from antenna_drake.loop_analysis.loop_transfer import loop_transfer_model
+
+                model = loop_transfer_model(scenario, X, cfg, loop_break=args.loop_break)
+            else:
+                model = lm.closed_loop_model(scenario, X, cfg)
         else:
             model = lm.open_loop_model(scenario, X, actuators=args.actuators)
     except ValueError as e:
@@ -88,11 +113,16 @@ def run(args) -> CommandResult:
     summary = {"scenario": scenario.name, **model.summary(), "file": str(out)}
     if args.closed_loop:
         summary["controller"] = args.controller
+    if args.loop_break is not None:
+        summary["loop_break"] = args.loop_break
+        summary["margins_by_antenna_drake_loop"] = model.loop_break["margins_by_antenna_drake_loop"]
     poles = summary["poles"]
     lam = np.linalg.eigvals(model.A)
     stable = bool(np.all(np.abs(lam) < 1.0)) if model.sample_time_s > 0 else bool(np.all(lam.real < 0))
     summary["stable"] = stable
-    what = (f"closed loop ({args.controller}, Ts {1e3 * model.sample_time_s:g} ms)" if args.closed_loop
+    what = (f"loop transfer L broken at {args.loop_break} ({args.controller}, Ts {1e3 * model.sample_time_s:g} ms)"
+            if args.loop_break is not None else
+            f"closed loop ({args.controller}, Ts {1e3 * model.sample_time_s:g} ms)" if args.closed_loop
             else f"open-loop plant, {model.actuators} actuators")
     osc = [p for p in poles if p["frequency_hz"] > 1e-6 and abs(p["damping_ratio"]) < 1.0]
     s_cont = np.log(lam[np.abs(lam) > 1e-12].astype(complex)) / model.sample_time_s if model.sample_time_s > 0 else lam
@@ -108,4 +138,17 @@ def run(args) -> CommandResult:
              "lowest oscillatory poles (Hz / damping ratio): " + ", ".join(
                  f"{p['frequency_hz']:.4g}/{p['damping_ratio']:.3g}" for p in osc[:6]),
              f"wrote {out}"]
+    if args.loop_break is not None:
+        stable_note = ("L itself is " + ("stable; " if stable else f"unstable ({unstable.size} pole(s) outside "
+                       "the unit circle, counted by the Nyquist criterion); ") +
+                       f"{model.loop_break['closed_loop']} is the closed loop")
+        lines.insert(2, stable_note)
+        for leg, m in model.loop_break["margins_by_antenna_drake_loop"].items():
+            lines.insert(-1, f"{leg}: gain margin {_num(m.get('gain_margin_db'))} dB at "
+                             f"{_num(m.get('gain_margin_hz'))} Hz, phase margin {_num(m.get('phase_margin_deg'))} deg at "
+                             f"{_num(m.get('phase_margin_hz'))} Hz (as antenna-drake loop computes them)")
     return CommandResult(summary, "\n".join(lines))
+
+
+def _num(x) -> str:
+    return "n/a" if x is None else f"{x:.4g}"

@@ -181,6 +181,11 @@ class SampledController(LeafSystem):
         """The state at the operating point where the inputs are ``u0`` (the command holding it still)."""
         raise NotImplementedError
 
+    def state_labels(self) -> list[tuple[str, str]]:
+        """(name, SI unit) of each state entry, one-based names (linear-model exports); subclasses name theirs."""
+        return ([(f"force_command_{i + 1}", "N") for i in range(6)]
+                + [(f"state_{i + 1}", "1") for i in range(6, int(self.STATE_SIZE))])
+
     def declare_extra_outputs(self) -> None:
         """Hook for optional outputs such as ``estimated_pose`` (read them from the discrete state)."""
 

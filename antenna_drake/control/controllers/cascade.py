@@ -174,6 +174,20 @@ class CascadeController(SampledController):
         return np.concatenate([cmd_iff_df[:6], l_enc, X_est, eta, cmd_iff_df[6:12], line[6:], u["desired_pose"],
                                cmd_iff_df[12:]])
 
+    def state_labels(self) -> list[tuple[str, str]]:
+        """(name, unit) of the state (module docstring), one-based."""
+        pose = [("x", "m"), ("y", "m"), ("z", "m"), ("roll", "rad"), ("pitch", "rad"), ("yaw", "rad")]
+        legs = range(1, 7)
+        out = [(f"force_command_{i}", "N") for i in legs]
+        out += [(f"previous_encoder_length_{i}", "m") for i in legs]
+        out += [(f"estimated_pose_{a}", u) for a, u in pose]
+        out += [(f"pointing_integral_{a}", u) for a, u in pose]
+        out += [(f"iff_length_{i}", "m") for i in legs]
+        for k in range(self._delay):
+            out += [(f"desired_pose_delay_{self._delay - k}_{a}", u) for a, u in pose]
+        out += [(f"previous_force_error_{i}", "N") for i in legs]
+        return out
+
     def _servo_matrix(self) -> np.ndarray:
         """(18, 60) M with [u, iff, df] = M [l_enc, f_lc, f_ff, x_ff, u_ff, v_ff, l_prev, iff_prev, df_prev, J eta].
 

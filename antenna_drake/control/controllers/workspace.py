@@ -49,6 +49,12 @@ class WorkspaceLawController(SampledController):
             self._K_dl = J0inv.T @ M0 @ np.diag(self._kd) @ J0inv
         super().__init__(context, f"workspace_controller_{config.law}")
 
+    def state_labels(self) -> list[tuple[str, str]]:
+        """(name, unit) of the state ``[u, X_est, X_est previous]``, one-based."""
+        pose = [("x", "m"), ("y", "m"), ("z", "m"), ("roll", "rad"), ("pitch", "rad"), ("yaw", "rad")]
+        return ([(f"force_command_{i}", "N") for i in range(1, 7)] + [(f"estimated_pose_{a}", u) for a, u in pose]
+                + [(f"previous_estimated_pose_{a}", u) for a, u in pose])
+
     def declare_extra_outputs(self) -> None:
         self.state_output("estimated_pose", slice(6, 12))
 
