@@ -155,7 +155,8 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
 
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
-    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se)
+    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se,
+                                                         mode=config.mode)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
     from antenna_drake.control.model_error import controller_scenario as model_scenario
     from antenna_drake.control.model_error import sensor_errors
@@ -178,13 +179,12 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                            health=health_limits, sensor_errors=sensor_errors(scenario, config.model_error))
     sim = Simulator(cl.diagram)
     ctx = sim.get_mutable_context()
-    cl.initialize(ctx, scenario.home_pose)
+    cl.initialize(ctx, getattr(maneuver, "start_pose", scenario.home_pose))  # a sampled path starts at its own pose
     sim_config = config.resolved_simulator_config()
     if sim_config is None:
         from antenna_drake.control.stepping import reference_simulator_config
 
-        sim_config, integrator = reference_simulator_config(plant_scenario, cl.plant.spring_stiffness_n_per_m,
-                                                            cl.control_period_s, se, config.mode)
+        sim_config, integrator = reference_simulator_config(cl, ctx, plant_scenario, config.mode)
     else:
         integrator = {"rule": "the run's simulator_config"}
     integrator["simulator_config"] = {k: getattr(sim_config, k) for k in (
@@ -228,6 +228,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
     summary["mode"] = config.mode if config.resolved_simulator_config() is None else "custom"
     summary["model_error"] = config.model_error.as_dict()
+    from antenna_drake.control.limit_cycle import detect_limit_cycle
+
+    summary["limit_cycle"] = detect_limit_cycle(logs["time_s"], logs["rpy_error_rad"], maneuver.move_duration_s)
     result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure,
                               monitor.resolved_limits(), setup)
     if failure is not None:
