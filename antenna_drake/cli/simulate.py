@@ -207,6 +207,9 @@ def add_arguments(parser):
                                                   "time left on stderr even when it is not a terminal (a line every "
                                                   "0.1 s of simulated time; default: a bar on a terminal, unless "
                                                   "--json)")
+    parser.add_argument("--model", choices=["full", "linear"], default="full",
+                        help="full: the Drake simulation (default); linear: the sampled loop linearized along the "
+                             "maneuver, far faster, with the nonlinear terms it leaves out listed in its output")
     parser.add_argument("--meshcat", action="store_true",
                         help="add a Meshcat visualizer and write animation.html to --out (off by default)")
     add_json_argument(parser)
@@ -349,6 +352,10 @@ def run(args) -> CommandResult:
     maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)
     check_run(cfg, maneuver.move_duration_s)
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    if getattr(args, "model", "full") == "linear":
+        from antenna_drake.cli.simulate_linear import run_linear
+
+        return run_linear(args, cfg, scenario, maneuver)
     options = {k: v for k, v in vars(args).items() if not k.startswith("_")}
     bar = SimulatedTimeProgress(None, enabled=progress_enabled(args))
     progress = bar.update_time if bar.enabled else None
