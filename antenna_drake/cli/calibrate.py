@@ -22,6 +22,7 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.cli.outputs import claim_output_file
 from antenna_drake.config.scenario import scenario_to_yaml
 from antenna_drake.config.uncertainty import covariance_to_yaml
 from antenna_drake.io import atomic_write_text
@@ -94,8 +95,6 @@ def _check_outputs(args) -> None:
     A folder, FIFO, device or symbolic link is never replaced; with --force only a scenario or covariance
     file this command wrote (recognised by its first line) is.
     """
-    from antenna_drake.cli.outputs import claim_output_file
-
     if not args.out:
         return
     claim_output_file(args.out, force=args.force, suffixes=(".yaml", ".yml"),

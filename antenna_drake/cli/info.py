@@ -6,6 +6,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.cli.common import CommandResult, add_json_argument, add_scenario_argument, load_scenario_arg
+from antenna_drake.cli.outputs import strict_json
 from antenna_drake.plant import build_plant
 from antenna_drake.sdf_model import default_sdf_path
 
@@ -67,7 +68,5 @@ def format_info(d: dict) -> str:
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.cli.outputs import strict_json
-
     d = model_info(load_scenario_arg(args))
     return CommandResult(strict_json(d), format_info(d))

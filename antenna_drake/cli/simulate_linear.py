@@ -14,6 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake.cli.common import CommandResult, UsageError
+from antenna_drake.control.simulate import scaled_model_scenario
+from antenna_drake.io import atomic_write_bytes, atomic_write_json, staged_output_dir
+from antenna_drake.loop_analysis.linear_sim import simulate_linear
+from antenna_drake.pointing import boresight_errors_rad, boresight_summary
+from antenna_drake.rotations import pose_error, rpy_equivalent_error, rpy_to_rotation
 
 
 def check_linear_options(args, cfg, scenario) -> None:
@@ -28,11 +33,6 @@ def check_linear_options(args, cfg, scenario) -> None:
 
 def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
     """Run and write the linear mode of a resolved run (``cfg``, ``scenario``, ``maneuver``)."""
-    from antenna_drake.control.simulate import scaled_model_scenario
-    from antenna_drake.io import atomic_write_bytes, atomic_write_json, staged_output_dir
-    from antenna_drake.loop_analysis.linear_sim import simulate_linear
-    from antenna_drake.pointing import boresight_errors_rad, boresight_summary
-    from antenna_drake.rotations import pose_error, rpy_equivalent_error, rpy_to_rotation
 
     check_linear_options(args, cfg, scenario)
     ctrl_scenario = scaled_model_scenario(scenario, cfg.model_scale) if cfg.model_scale != 1.0 else None
