@@ -103,11 +103,17 @@ def boresight_summary(time_s: np.ndarray, R_WD: np.ndarray, R_WP: np.ndarray, ax
     Keys: ``max_boresight_error_deg``, ``rms_boresight_error_deg``, ``max_polarization_error_deg``,
     ``final_boresight_error_deg``, ``final_boresight_error_rms_deg``, ``final_window_s``.
     """
+    b, p = boresight_errors_rad(R_WD, R_WP, axis_P)
+    return pointing_stats(time_s, b, p, final_window_s)
+
+
+def pointing_stats(time_s: np.ndarray, boresight_rad: np.ndarray, polarization_rad: np.ndarray,
+                   final_window_s: float = 0.2) -> dict:
+    """The keys of :func:`boresight_summary` from boresight and polarization error signals (rad), (N,) each."""
     t = np.asarray(time_s, dtype=float)
     if not (np.isfinite(final_window_s) and final_window_s >= 0):
         raise ValueError(f"final_window_s: must be a non-negative number of seconds, got {final_window_s!r}")
-    b, p = boresight_errors_rad(R_WD, R_WP, axis_P)
-    b, p = np.degrees(b), np.degrees(p)
+    b, p = np.degrees(np.asarray(boresight_rad, float)), np.degrees(np.asarray(polarization_rad, float))
     if t.size == 0:
         nan = float("nan")
         return {"max_boresight_error_deg": nan, "rms_boresight_error_deg": nan, "max_polarization_error_deg": nan,

@@ -333,11 +333,14 @@ def pointing_summary(logs: dict, antenna=None) -> dict:
     platform z axis and the paper's bound).
     """
     from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
-    from antenna_drake.pointing import pose_boresight_summary
+    from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 
     a = AntennaConfig() if antenna is None else antenna
-    out = pose_boresight_summary(logs["time_s"], logs["desired_pose"], logs["platform_pose"], a.axis_P,
-                                 a.final_window_s)
+    if "boresight_error_rad" in logs and "polarization_error_rad" in logs:  # as logged (about the same axis)
+        b, p = logs["boresight_error_rad"], logs["polarization_error_rad"]
+    else:
+        b, p = pose_pointing_errors_rad(logs["desired_pose"], logs["platform_pose"], a.axis_P)
+    out = pointing_stats(logs["time_s"], b, p, a.final_window_s)
     req = pointing_requirement(a)
     out.update({k: req[k] for k in ("beamwidth_deg", "pointing_requirement_deg", "requirement_source",
                                     "frequency_ghz", "dish_diameter_m", "beamwidth_fraction", "boresight_axis")})
