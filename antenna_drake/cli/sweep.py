@@ -68,12 +68,17 @@ def _epilog() -> str:
         return re.sub(r":\w+:`~?([^`]+)`", r"\1", line)
 
     metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in METRICS.items())
+    limits = textwrap.fill(
+        "within_limits (the column after reason): 1 where an ok sample keeps every limit its metrics check (leg "
+        "lengths, the static and dynamic force maxima and the closed loop's force against legs.force_limit_n, its "
+        "nut speed against actuator.speed_limit_m_s), 0 beyond one; the JSON counts them (samples_beyond_limits).",
+        width=100)
     status = textwrap.fill(
         "exit status: 0 done; 2 bad input or a refused output path (before any work); 3 the Dask cluster lost "
         "its workers or its scheduler; 1 a file could not be written mid-run; 130/143 Ctrl-C/SIGTERM. After 1, 3, "
         "130 and 143 the finished chunks stay in FILE.parts/: rerun the same command to resume.", width=100)
     return ("parameters (--grid NAME=START:STOP:COUNT, --random NAME=LO:HI; name, allowed range, meaning):\n"
-            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{status}")
+            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{limits}\n\n{status}")
 
 
 def add_arguments(parser):
