@@ -31,6 +31,10 @@ def test_forces_counts_the_samples_beyond_the_force_limit(tmp_path, capsys):
     assert main(["forces", "--scenario", "paper_10t", "--motion", "roll", "--samples", "401", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["within_limits"] is True and d["samples_beyond_limits"] == 0
+    # the 10 t roll swing pulls on some legs (weight and inertia of a load 0.5 m above C), flagged as tension
+    r = motion.force_study(s, motion.SwingProfile("roll", 20.0), num_samples=401)
+    pulls = [i + 1 for i in range(6) if r.tau_n[:, i].min() < 0.0]
+    assert pulls and d["tension_legs"] == pulls and len(pulls) < 6
 
 
 def test_sweep_marks_each_sample_beyond_a_limit():

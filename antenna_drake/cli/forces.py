@@ -126,6 +126,9 @@ def run(args) -> CommandResult:
            f"{', '.join(str(i) for i in judged['legs_beyond_limits'])}; first at t = "
            f"{judged['first_time_beyond_limits_s']:.3f} s)"),
     ]
+    if judged["tension_legs"]:
+        lines.append(f"tension: legs {', '.join(str(i) for i in judged['tension_legs'])} pull at some time (min force "
+                     f"{float(result.tau_n.min()):.1f} N)")
     if out is not None:
         cols = (["time_s"] + [f"leg{i + 1}_force_n" for i in range(6)] + [f"leg{i + 1}_speed_m_s" for i in range(6)]
                 + ["within_limits"])
