@@ -35,7 +35,12 @@ from pathlib import Path
 
 import numpy as np
 
-from antenna_drake.config.scenario import Scenario, ScenarioError
+from antenna_drake.analysis.modal import modal_analysis
+from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_dir
+from antenna_drake.config.uncertainty import CalibrationCovariance
+from antenna_drake.kinematics import pose_from_rpy_deg
+from antenna_drake.parameters import ParameterError, apply_parameters, scenario_parameters
+from antenna_drake.parameters import get_parameter as _get
 
 
 class CalibrationError(ValueError):
@@ -44,15 +49,11 @@ class CalibrationError(ValueError):
 
 def known_parameters() -> dict[str, str]:
     """Every parameter name :func:`calibrate` accepts (the scenario parameters of the registry), with its meaning."""
-    from antenna_drake.parameters import scenario_parameters
-
     return {k: p.meaning for k, p in scenario_parameters().items()}
 
 
 def get_parameter(s: Scenario, name: str) -> float:
     """The scenario's value of registry parameter ``name`` (CalibrationError for an unknown name)."""
-    from antenna_drake.parameters import ParameterError
-    from antenna_drake.parameters import get_parameter as _get
 
     if name not in known_parameters():
         raise CalibrationError(f"parameters: unknown parameter '{name}'; known: {', '.join(known_parameters())}")
@@ -64,8 +65,6 @@ def get_parameter(s: Scenario, name: str) -> float:
 
 def set_parameters(s: Scenario, values: dict[str, float]) -> Scenario:
     """A validated copy of ``s`` with registry ``values`` applied (see :func:`antenna_drake.parameters.apply_parameters`)."""
-    from antenna_drake.parameters import ParameterError, apply_parameters
-
     for k in values:
         if k not in known_parameters():
             raise CalibrationError(f"parameters: unknown parameter '{k}'; known: {', '.join(known_parameters())}")
@@ -79,8 +78,6 @@ def default_frequency_model(pose_rpy_deg=(0.0, 0.0, 0.0), num_modes: int = 6) ->
     """Lowest mechanism frequencies (Hz) at a pose, by the rigid-loop modal model of the Drake plant."""
 
     def model(s: Scenario) -> np.ndarray:
-        from antenna_drake.analysis.modal import modal_analysis
-        from antenna_drake.kinematics import pose_from_rpy_deg
 
         roll, pitch, yaw = pose_rpy_deg
         X = pose_from_rpy_deg(roll, pitch, yaw, home_pose=s.home_pose)
@@ -269,8 +266,6 @@ def covariance_path(scenario_path: str | Path) -> Path:
     For a shipped scenario (in the package's scenario folder, where every ``*.yaml`` is a scenario) it is
     ``scenarios/uncertainty/NAME.covariance.yaml``.
     """
-    from antenna_drake.config.scenario import scenario_dir
-
     p = Path(scenario_path)
     stem = p.name[:-len(p.suffix)] if p.suffix in (".yaml", ".yml") else p.name
     folder = p.parent
@@ -282,8 +277,6 @@ def covariance_path(scenario_path: str | Path) -> Path:
 def covariance_record(result: CalibrationResult, scenario_name: str, pose_rpy_deg=(0.0, 0.0, 0.0),
                       description: str = ""):
     """The :class:`~antenna_drake.config.uncertainty.CalibrationCovariance` of a fit (CalibrationError without full rank)."""
-    from antenna_drake.config.uncertainty import CalibrationCovariance
-
     if not np.all(np.isfinite(result.log_covariance)):
         raise CalibrationError(f"the fit of {result.parameter_names} does not determine every parameter (the "
                                f"sensitivity matrix is rank deficient): no covariance")

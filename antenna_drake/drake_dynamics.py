@@ -28,6 +28,7 @@ import dataclasses
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 
+from antenna_drake import kinematics as kin
 from antenna_drake.config.scenario import Scenario
 from antenna_drake.plant import AntennaPlant, build_plant
 
@@ -164,8 +165,6 @@ def preloaded_positions(ap: AntennaPlant, X, closure_force_W: np.ndarray) -> np.
     bushing force equal the closure force ``lambda_i`` of the rigid loop, so the
     compliant plant starts in the rigid solution's force state (the static sag).
     """
-    from antenna_drake import kinematics as kin
-
     k = np.array([b.force_stiffness_constants() for b in ap.bushings])  # (6, 3), in frame A (= B_i)
     q = ap.assembled_positions(X)
     ctx = ap.plant.CreateDefaultContext()
@@ -213,8 +212,6 @@ def simulate_open_loop(scenario: Scenario, t_s: np.ndarray, tau_n: np.ndarray, X
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import TrajectorySource
     from pydrake.trajectories import PiecewisePolynomial
-
-    from antenna_drake import kinematics as kin
 
     t_s = require_increasing_times(t_s, "t_s")
     tau_n = np.asarray(tau_n, float)

@@ -45,6 +45,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from antenna_drake import __version__
 from antenna_drake.io import (
     OutputBusyError,
     OutputExistsError,
@@ -436,8 +437,6 @@ def _replace_dir(src: Path, dst: Path) -> None:
 
 
 def _marker_text(command: str | None, complete: bool, files: list[str] | None) -> str:
-    from antenna_drake import __version__
-
     d = {"format": MARKER_FORMAT, "written_by": "antenna-drake", "version": __version__,
          "command": command or "antenna-drake", "pid": os.getpid(),
          "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),

@@ -34,6 +34,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from antenna_drake.config.scenario import validate_scenario
 from antenna_drake.config.validation import ConfigError, range_text
 
 _rp = dataclasses.replace
@@ -237,8 +238,6 @@ def apply_parameters(scenario, values: Mapping[str, float]):
     :class:`ParameterError` or :class:`~antenna_drake.config.scenario.ScenarioError`
     naming the field.
     """
-    from antenna_drake.config.scenario import validate_scenario
-
     vals = {}
     for name, v in values.items():
         p = require_parameter(name)

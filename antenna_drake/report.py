@@ -13,6 +13,9 @@ import io
 import math
 from pathlib import Path
 
+from antenna_drake.io import atomic_write_text
+from antenna_drake.plots.common import save_png
+
 
 def _fmt(v, digits: int = 5) -> str:
     if isinstance(v, str):
@@ -61,8 +64,6 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def write(self, folder: Path) -> list[Path]:
-        from antenna_drake.io import atomic_write_text
-
         folder = Path(folder)
         return [atomic_write_text(folder / f"{self.name}.csv", self.to_csv()),
                 atomic_write_text(folder / f"{self.name}.md", self.to_markdown())]
@@ -87,8 +88,6 @@ class Section:
 
     def write(self, folder: Path, dpi: int = 110) -> list[Path]:
         """Write tables (CSV + Markdown) and figures (PNG, closed afterwards); return the paths written."""
-        from antenna_drake.plots.common import save_png
-
         paths: list[Path] = []
         for t in self.tables:
             paths += t.write(folder)

@@ -28,6 +28,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.scenario import Scenario, layout_joint_positions
+from antenna_drake.io import atomic_write_text
 
 PACKAGE_NAME = "antenna_drake"
 DEFAULT_SDF_FILENAME = "antenna_6ups.sdf"
@@ -250,8 +251,6 @@ def matches_default_series_elastic_sdf(scenario: Scenario) -> bool:
 
 def write_sdf(scenario: Scenario, path: str | Path, series_elastic: bool = False) -> Path:
     """Write the scenario's model to ``path`` atomically; returns the path."""
-    from antenna_drake.io import atomic_write_text
-
     path = Path(path)
     atomic_write_text(path, generate_sdf(scenario, series_elastic))
     return path

@@ -43,8 +43,13 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake import drive_envelope as de
 from antenna_drake import kinematics as kin
-from antenna_drake.config.scenario import Scenario
+from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.maneuver import get_maneuver
+from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_from_yaml_string
+from antenna_drake.control.trajectory import evaluate_maneuver
+from antenna_drake.loads import add_load, block_load, replace_payload_mass
 
 #: Keys of one leg's row, in table order.
 LEG_KEYS = ("leg", "peak_force_n", "rms_force_n", "min_force_n", "max_force_n", "tension", "peak_speed_m_s",
@@ -85,8 +90,6 @@ def apply_load(scenario: Scenario, added_load_kg: float | None = None,
     above C) added to the payload; ``load_kg``: the payload's mass replaced
     (:func:`antenna_drake.loads.replace_payload_mass`). Both given: ValueError.
     """
-    from antenna_drake.loads import add_load, block_load, replace_payload_mass
-
     m0 = float(scenario.payload.mass_kg)
     if added_load_kg is not None and load_kg is not None:
         raise ValueError("--added-load-kg adds to the scenario's payload, --load-kg replaces it: give one of them")
@@ -171,8 +174,6 @@ class ActuatorLimits:
 def actuator_limits(scenario: Scenario) -> ActuatorLimits:
     """The leg limits of ``scenario``, with its drive's torque-speed envelope
     (:func:`antenna_drake.drive_envelope.drive_envelope`; ``actuator.drive_envelope``)."""
-    from antenna_drake import drive_envelope as de
-
     g = scenario.geometry()
     a = scenario.actuator
     F_lim = float(scenario.legs.force_limit_n)
@@ -296,8 +297,6 @@ def size_motion(scenario: Scenario, t_s, X, V, Vdot, *, what: str = "motion", lo
     ``wrench_W``: an external wrench at C ``[F, n]`` (N, N m; (6,) or (N, 6)), e.g. a wind load.
     Raises :class:`~antenna_drake.kinematics.WorkspaceError` where the motion leaves the workspace.
     """
-    from antenna_drake.closed_form import ClosedFormModel
-
     X, V, Vdot = (np.atleast_2d(np.asarray(a, float)) for a in (X, V, Vdot))
     g = scenario.geometry()
     kin.require_in_workspace(g, X, what=f"{what} pose")
@@ -319,8 +318,6 @@ def size_maneuver(scenario: Scenario, maneuver="paper", *, samples: int = 2001, 
                   duration_s: float | None = None) -> SizingResult:
     """Closed-form sizing along a maneuver (a :class:`~antenna_drake.config.maneuver.Maneuver` or a shipped
     name), ``samples`` points over ``duration_s`` (default its move)."""
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.control.trajectory import evaluate_maneuver
 
     m = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     T = m.move_duration_s if duration_s is None else float(duration_s)
@@ -395,8 +392,6 @@ def read_run_logs(folder: str | Path) -> dict:
 def run_folder_scenario(folder: str | Path) -> Scenario:
     """The scenario a run folder was simulated with (``metadata.json``'s ``scenario_yaml``)."""
     import json
-
-    from antenna_drake.config.scenario import ScenarioError, scenario_from_yaml_string
 
     meta_path = Path(folder) / "metadata.json"
     try:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.parameters import PARAMETERS
 from antenna_drake.sweep.store import load_sweep_csv
 
 #: Colour-bar labels of the usual columns.
@@ -79,8 +80,6 @@ def grid_values(data, value: str, x: str = "roll_deg", y: str = "pitch_deg",
 
 
 def _swept_parameters():
-    from antenna_drake.parameters import PARAMETERS
-
     return PARAMETERS
 
 

@@ -163,7 +163,10 @@ def test_a_full_disk_while_simulate_writes_is_one_line_and_nothing_replaced(tmp_
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
         return real(path, data)
 
+    import antenna_drake.control.results as results
+
     monkeypatch.setattr(io, "atomic_write_bytes", full)
+    monkeypatch.setattr(results, "atomic_write_bytes", full)  # the writer of the logs holds the name
     code, stdout, err = _run(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots", "--force"], capsys)
     assert code == 2 and stdout == "" and err.count("\n") == 1
     assert "could not write" in err and "No space left on device" in err and "nothing was replaced" in err

@@ -336,7 +336,9 @@ def test_workspace_maps_place_values_on_the_grid_and_show_the_mirror_symmetry(tm
     np.testing.assert_allclose(F[ok], F[:, ::-1][ok], rtol=1e-6)
     np.testing.assert_allclose(T[ok], T[:, ::-1][ok], rtol=1e-9)
     assert not np.allclose(F, F[::-1, :], equal_nan=True)  # ... but not in pitch
-    out = wm.plot_workspace_maps(d, tmp_path / "maps")
+    from antenna_drake.plots.workspace_maps import plot_workspace_maps
+
+    out = plot_workspace_maps(d, tmp_path / "maps")
     assert len(out["figure"].axes) == 4 and (tmp_path / "maps" / "workspace_maps.png").stat().st_size > 10_000
 
 

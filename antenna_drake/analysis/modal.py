@@ -44,7 +44,8 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
-from antenna_drake.config.scenario import ScenarioError
+from antenna_drake.config.scenario import BushingParams, ScenarioError
+from antenna_drake.plant import build_plant
 
 METHODS = ("linearize", "rigid_loop")
 # Lowest closure mode / highest mechanism mode required by the linearization path.
@@ -217,7 +218,6 @@ class ModalAnalyser:
         m = self._models.get(k)
         if m is not None:
             return m
-        from antenna_drake.plant import build_plant
 
         sc = self.scenario
         if k != float(sc.legs.stiffness_n_per_m):
@@ -453,8 +453,6 @@ def home_frequencies_hz(scenario) -> np.ndarray:
     50 times cheaper than its YAML); at most 64 mechanisms are kept.
     """
     import dataclasses
-
-    from antenna_drake.config.scenario import BushingParams
 
     key = repr(dataclasses.replace(
         scenario, name="", description="", controller=None, bushing=BushingParams(),

@@ -23,6 +23,11 @@ import numpy as np
 
 from antenna_drake.config import validation as v
 from antenna_drake.config.validation import ConfigError
+from antenna_drake.pointing import (
+    BEAMWIDTH_CONSTANT_DEG,
+    PAPER_POINTING_REQUIREMENT_DEG,
+    half_power_beamwidth_deg,
+)
 
 #: Allowed ranges (beyond them a value is a typo, not an antenna).
 DISH_DIAMETER_RANGE_M = (0.05, 100.0)
@@ -87,12 +92,6 @@ def pointing_requirement(antenna: AntennaConfig | None = None, frequency_ghz: fl
     ``frequency_ghz``, ``dish_diameter_m``, ``beamwidth_fraction``, ``boresight_axis``,
     ``beamwidth_formula``.
     """
-    from antenna_drake.pointing import (
-        BEAMWIDTH_CONSTANT_DEG,
-        PAPER_POINTING_REQUIREMENT_DEG,
-        half_power_beamwidth_deg,
-    )
-
     a = with_frequency(AntennaConfig() if antenna is None else antenna, frequency_ghz)
     a.validate()
     f = a.frequency_ghz

@@ -34,12 +34,16 @@ from antenna_drake.config import validation as v
 from antenna_drake.config import yaml_io
 from antenna_drake.config.controllers import (
     ControllerConfigUnion,
+    WorkspaceControllerConfig,
     controller_config_class_by_tag,
     controller_name_of,
+    controller_names,
+    default_controller_config,
 )
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.maneuver import MANEUVERS, ManeuverConfig
 from antenna_drake.config.model_error import ModelErrorConfig
+from antenna_drake.config.plausibility import check_run
 from antenna_drake.config.scenario import LEG_MODELS
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.validation import ConfigError
@@ -164,8 +168,6 @@ class SimulationConfig:
 def check_exact_state_controller(config: SimulationConfig) -> None:
     """exact_state_feedback runs the first round's workspace controller: refuse any other controller config
     (the simulation would silently replace it by the workspace controller's defaults)."""
-    from antenna_drake.config.controllers import WorkspaceControllerConfig
-
     c = config.controller
     if config.exact_state_feedback and c is not None and not isinstance(c, WorkspaceControllerConfig):
         raise ConfigError(f"exact_state_feedback runs the first round's workspace controller (inverse_dynamics or "
@@ -207,7 +209,6 @@ class RunConfig(SimulationConfig):
                               f"{self.model_error.payload_mass:g} both set the model's mass; give one of them "
                               f"(model_scale = 1 + payload_mass)")
         v.boolean(self.plots, "plots")
-        from antenna_drake.config.plausibility import check_run
 
         check_run(self, move_s)  # the run logs at least one sample and not more than memory holds
 
@@ -243,7 +244,6 @@ def _check_untagged_controller(node: object) -> None:
     tag: object = getattr(node, "tag", None)
     if node is None or tag:
         return
-    from antenna_drake.config.controllers import WorkspaceControllerConfig, controller_names, default_controller_config
 
     try:
         if not isinstance(node, dict):

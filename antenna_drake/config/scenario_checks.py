@@ -15,6 +15,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config import validation as v
+from antenna_drake.config.plausibility import check_scenario
 from antenna_drake.config.validation import ConfigError, ScenarioError
 
 if TYPE_CHECKING:
@@ -223,7 +224,6 @@ def validate_scenario(s: Scenario) -> None:
         except ConfigError as e:
             raise E(str(e)) from None
     s.antenna.validate(error=E)
-    from antenna_drake.config.plausibility import check_scenario
 
     check_scenario(s)  # plausibility: a real mechanism (masses, inertias, stiffness order), not only ranges
     geometry = _geometry_unchecked(s)

@@ -28,6 +28,10 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from antenna_drake import kinematics as kin
+from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
+from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
+from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.config.controllers import DEFAULT_CONTROLLER, WorkspaceControllerConfig, default_controller_config
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.sensors import SensorsConfig
@@ -61,8 +65,6 @@ def closure_frequency_error(scenario, bushing_stiffness_n_per_m: float) -> np.nd
     """
     import scipy.linalg
 
-    from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
-
     red = reduced_model(scenario, scenario.home_pose)
     w2, Phi = scipy.linalg.eigh(red.K, red.M)
     M_B, T = leg_lumped_masses(scenario, scenario.home_pose)  # (6, 3, 3), (6, 3, 6)
@@ -91,7 +93,6 @@ def closed_loop_bushing_stiffness(scenario, series_elastic: bool = True,
         k0 = MIN_BUSHING_TO_LEG_STIFFNESS * k
         e0 = float(np.max(closure_frequency_error(scenario, k0)))
         return float(np.clip(max(k0, k0 * e0 / float(tolerance)), 1e6, 1e13))
-    from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
 
     f_max = float(home_frequencies_hz(scenario)[-1])
     S = float(scenario.upper_link.mass_kg) * (2 * np.pi * MIN_SEPARATION_RATIO * f_max) ** 2
@@ -105,8 +106,6 @@ def with_structural_damping(scenario, damping_ratio: float):
     highest mechanism mode w_max). A scenario whose legs already have damping
     keeps it.
     """
-    from antenna_drake.analysis.modal import home_frequencies_hz
-
     c0 = float(scenario.legs.damping_n_s_per_m)
     if c0 > 0 or damping_ratio <= 0:
         return scenario, c0
@@ -258,8 +257,6 @@ class ClosedLoop:
 
         Returns the equilibrium's actuator forces and what the sensors read.
         """
-        from antenna_drake.analysis import equilibrium as eqm
-
         ap = self.plant
         X0 = ap.geometry.home_pose if X0 is None else np.asarray(X0, float)
         pctx = ap.plant.GetMyMutableContextFromRoot(root_context)
@@ -340,8 +337,6 @@ def build_closed_loop(
     sensor_errors : what the sensors read wrong (:class:`antenna_drake.control.model_error.SensorErrors`;
         None: exact scale and no thermal growth).
     """
-    from antenna_drake.closed_form import ClosedFormModel
-
     leg_model = leg_model or scenario.leg_model
     se = leg_model == "series_elastic"
     if exact_state and se:

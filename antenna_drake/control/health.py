@@ -77,6 +77,8 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.health import BUSHING_FORCE_FACTOR, HealthLimits  # noqa: F401
+from antenna_drake.control.estimation import PoseKinematics
+from antenna_drake.drive_envelope import corner_and_no_load_speed_m_s
 from antenna_drake.rotations import rpy_to_rotation_one
 
 #: Every condition that can stop a run (see the module docstring).
@@ -196,7 +198,6 @@ class HealthMonitor(LeafSystem):
         self.max_spring_deflection_m = limits.spring_limit_m(self.force_limit_n, s.legs.stiffness_n_per_m)
         # The torque-speed envelope limits the speed itself (no force beyond no-load): a nut faster than that
         # is a runaway, the only case this check is for there.
-        from antenna_drake.drive_envelope import corner_and_no_load_speed_m_s
 
         v_0 = corner_and_no_load_speed_m_s(s.actuator)[1]
         base = v_0 if s.actuator.drive_envelope == "torque_speed" else s.actuator.speed_limit_m_s
@@ -219,7 +220,6 @@ class HealthMonitor(LeafSystem):
         self._i_platform_py = [int(i) for i in self._i_platform]
         self._i_spring_py = [] if self._i_spring is None else [int(i) for i in self._i_spring]
         self._i_speed_py = [] if self._i_speed is None else [int(i) for i in self._i_speed]
-        from antenna_drake.control.estimation import PoseKinematics
 
         self._pk = PoseKinematics(ap.geometry)
         self._state = self.DeclareVectorInputPort("plant_state", self._nq + ap.plant.num_velocities())

@@ -16,6 +16,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.model_error import ModelErrorConfig
+from antenna_drake.parameters import scale_body_masses
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,8 +80,6 @@ def controller_scenario(scenario, error: ModelErrorConfig | None, model_scale: f
 
     Returns None when the model is exact (the controller then uses the plant's own scenario).
     """
-    from antenna_drake.parameters import scale_body_masses
-
     scale = float(model_scale) * (1.0 + (0.0 if error is None else float(error.payload_mass)))
     no_terms = error is None or (error.leg_stiffness == 0.0 and error.reflected_mass == 0.0 and
                                  error.friction == 0.0 and error.joint_position_m == 0.0 and

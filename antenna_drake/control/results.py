@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from antenna_drake.metadata import run_metadata
 
 N = kin.NUM_LEGS
 _LABELS = {
@@ -92,8 +94,6 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
     ``run_config_yaml``; ``simulate --config`` of it reruns the run). Returns
     {file kind: path}.
     """
-    from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-    from antenna_drake.metadata import run_metadata
 
     out = Path(out_dir)
     buf = io.BytesIO()
@@ -152,6 +152,4 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
 
 def write_animation_html(meshcat, path) -> str:
     """Write the recorded Meshcat animation as one self-contained HTML file (atomic)."""
-    from antenna_drake.io import atomic_write_text
-
     return str(atomic_write_text(path, meshcat.StaticHtml()))

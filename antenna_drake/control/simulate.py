@@ -52,14 +52,28 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
+from antenna_drake.config.controllers import controller_name_of
 from antenna_drake.config.run import SimulationConfig  # noqa: F401  (the Python API's config)
+from antenna_drake.control.diagram import (
+    build_closed_loop,
+    bushing_deflections_from_state,
+    with_closed_loop_bushing,
+    with_structural_damping,
+)
 from antenna_drake.control.health import (
     HealthFailure,
     SimulationHealthError,
     SimulationInterrupted,
     StopRequest,
 )
+from antenna_drake.control.limit_cycle import detect_limit_cycle
+from antenna_drake.control.model_error import controller_scenario as model_scenario
+from antenna_drake.control.model_error import sensor_errors
+from antenna_drake.control.results import write_results as _w
 from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
+from antenna_drake.parameters import scale_body_masses
+from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 from antenna_drake.rotations import pose_error, rpy_equivalent_error
 
 
@@ -87,8 +101,6 @@ class ClosedLoopResult:
 
 def scaled_model_scenario(scenario, scale: float):
     """``scenario`` with platform and payload mass and inertia multiplied by ``scale`` (registry ``mass_scale``)."""
-    from antenna_drake.parameters import scale_body_masses
-
     return scale_body_masses(scenario, scale)
 
 
@@ -97,8 +109,6 @@ def derive_signals(ap, t: np.ndarray, state: np.ndarray, desired_pose: np.ndarra
 
     Vectorised over the T samples; ``state`` (T, nq + nv), ``desired_pose`` (T, 6).
     """
-    from antenna_drake.control.diagram import bushing_deflections_from_state
-
     nq = ap.plant.num_positions()
     q, v = state[:, :nq], state[:, nq:]
     X = q[:, ap.platform_q_index]
@@ -145,21 +155,16 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     """
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-    from antenna_drake.control.diagram import build_closed_loop
-
     config = SimulationConfig() if config is None else config
     config.validate()
     maneuver = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
     duration = maneuver.move_duration_s if config.duration_s is None else float(config.duration_s)
-    from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
 
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
     plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se,
                                                          mode=config.mode)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
-    from antenna_drake.control.model_error import controller_scenario as model_scenario
-    from antenna_drake.control.model_error import sensor_errors
 
     if controller_model is None:  # the model error applies to the controller's scenario (the plant stays the truth)
         base = scenario if controller_scenario is None else controller_scenario
@@ -228,7 +233,6 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
     summary["mode"] = config.mode if config.resolved_simulator_config() is None else "custom"
     summary["model_error"] = config.model_error.as_dict()
-    from antenna_drake.control.limit_cycle import detect_limit_cycle
 
     summary["limit_cycle"] = detect_limit_cycle(logs["time_s"], logs["rpy_error_rad"], maneuver.move_duration_s)
     result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure,
@@ -264,8 +268,6 @@ def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs)
 
 
 def _setup(cl, config: SimulationConfig, k_bushing: float) -> dict:
-    from antenna_drake.config.controllers import controller_name_of
-
     ctrl = cl.controller
     cfg = getattr(ctrl, "config", None)
     name = "inverse_dynamics (exact state, first round)" if cl.exact_state else (
@@ -282,7 +284,6 @@ def _collect_logs(cl, ctx) -> dict[str, Any]:
     logs = derive_signals(cl.plant, t, raw["plant_state"].data().T, raw["desired_pose"].data().T)
     logs["actuator_forces_n"] = raw["applied_actuator_force"].data().T
     logs["commanded_forces_n"] = raw["actuator_force_command"].data().T
-    from antenna_drake.pointing import pose_pointing_errors_rad
 
     logs["boresight_error_rad"], logs["polarization_error_rad"] = pose_pointing_errors_rad(
         logs["desired_pose"], logs["platform_pose"], cl.plant.scenario.antenna.axis_P)
@@ -332,8 +333,6 @@ def pointing_summary(logs: dict, antenna=None) -> dict:
     ``antenna``: an :class:`~antenna_drake.config.antenna.AntennaConfig` (default: the default section, the
     platform z axis and the paper's bound).
     """
-    from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
-    from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 
     a = AntennaConfig() if antenna is None else antenna
     if "boresight_error_rad" in logs and "polarization_error_rad" in logs:  # as logged (about the same axis)
@@ -382,8 +381,6 @@ def summarize(logs: dict, duration_s: float, wall_time_s: float, force_limit_n: 
 
 def write_results(result, out_dir, scenario, extra_metadata=None):
     """Moved to :func:`antenna_drake.control.results.write_results` (kept as a forward)."""
-    from antenna_drake.control.results import write_results as _w
-
     return _w(result, out_dir, scenario, extra_metadata)
 
 

@@ -35,6 +35,8 @@ import math
 
 import numpy as np
 
+from antenna_drake.control.wind import kaimal_spectrum, wind_wrench
+from antenna_drake.loop_analysis.loop import frequency_response
 from antenna_drake.loop_analysis.runs import RunSignals, signal_stats, vector_stats
 
 #: Default speeds of the dense curve, m/s.
@@ -117,8 +119,6 @@ class Envelope:
 
 
 def _wrenches(wind, speeds, X, t) -> np.ndarray:
-    from antenna_drake.control.wind import wind_wrench
-
     return np.stack([wind_wrench(dataclasses.replace(wind, mean_speed_m_s=float(v)), X, t) for v in speeds], axis=2)
 
 
@@ -129,8 +129,6 @@ def gust_rms(loop, wind, speeds, X0, f_num: int = 400, axis: int | None = None) 
     wrench (``loop``: a DiscreteLoop), ``dW = 2 W_mean / V`` the quasi-steady wrench per m/s of
     longitudinal gust, ``S_u`` the wind model's longitudinal spectrum (one-sided).
     """
-    from antenna_drake.control.wind import kaimal_spectrum, wind_wrench
-    from antenna_drake.loop_analysis.loop import frequency_response
 
     A, B_w, _, C_pose, _ = loop.matrices()
     f = np.geomspace(wind.gust_min_frequency_hz, min(wind.gust_max_frequency_hz, 0.49 / loop.T), f_num)

@@ -30,7 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.config.scenario import scenario_to_yaml
+from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
+from antenna_drake.io import atomic_write_bytes, atomic_write_text, to_json
+from antenna_drake.loop_analysis import loop as lp
 from antenna_drake.loop_analysis.linearization import plant_linearization, wrench_from_force_at
+from antenna_drake.plant import build_plant
 
 FORMATS = (".mat", ".npz", ".json")
 _N = kin.NUM_LEGS
@@ -109,8 +115,6 @@ class LinearModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model by the file's extension (.mat, .npz, .json), atomically."""
-        from antenna_drake.io import atomic_write_bytes, atomic_write_text, to_json
-
         path = Path(path)
         ext = path.suffix.lower()
         if ext not in FORMATS:
@@ -284,10 +288,6 @@ def open_loop_model(scenario, X=None, *, actuators: str | None = None, center_of
     series, the structural damping) or "locked" (the modal model, the scenario's own bushings);
     default from ``scenario.leg_model``.
     """
-    from antenna_drake.analysis import equilibrium as eqm
-    from antenna_drake.config.scenario import scenario_to_yaml
-    from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
-    from antenna_drake.plant import build_plant
 
     actuators = actuators or ("free" if scenario.leg_model == "series_elastic" else "locked")
     if actuators not in ("free", "locked"):
@@ -326,8 +326,6 @@ def closed_loop_model(scenario, X=None, controller=None, *, center_of_pressure_m
     Inputs: additive drive-command disturbances (6, N), disturbance force at the centre of pressure and
     moment (world). Outputs: the controller's commands (6, N), platform pose (6), pointing error (3).
     """
-    from antenna_drake.config.scenario import scenario_to_yaml
-    from antenna_drake.loop_analysis import loop as lp
 
     X = scenario.home_pose if X is None else np.asarray(X, float)
     cl, ctx, setup = lp.build_loop_model(scenario, controller, pose=X)

@@ -44,6 +44,19 @@ from typing import Any
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.config.maneuver import Maneuver
+from antenna_drake.control.diagram import (
+    SENSOR_PORTS,
+    build_closed_loop,
+    with_closed_loop_bushing,
+    with_structural_damping,
+)
+from antenna_drake.control.trajectory import evaluate_maneuver, quintic_profile
+from antenna_drake.control.wind import wind_wrench
+from antenna_drake.loop_analysis.loop import DiscreteLoop, _plant_linearization, _zoh
+from antenna_drake.loop_analysis.loop_response import noise_input_matrix, sensor_error_std
+from antenna_drake.pointing import boresight_errors_rad
+from antenna_drake.rotations import rpy_to_rotation
 
 #: Default largest attitude change between two nodes, deg.
 NODE_SPACING_DEG = 2.0
@@ -74,7 +87,6 @@ def path_parameter(maneuver, t_s: np.ndarray) -> np.ndarray:
     t = np.asarray(t_s, float)
     if _is_path(maneuver):
         return np.clip(t, 0.0, maneuver.move_duration_s)
-    from antenna_drake.control.trajectory import quintic_profile
 
     return quintic_profile(t, maneuver.move_duration_s)[0]
 
@@ -120,15 +132,12 @@ class LinearPathModel:
 
     def __init__(self, scenario, maneuver, config, *, node_spacing_deg: float = NODE_SPACING_DEG,
                  controller_scenario=None):
-        from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
-        from antenna_drake.loop_analysis.loop_response import noise_input_matrix
 
         self.maneuver = maneuver
         self.home_pose = np.asarray(scenario.home_pose, float)
         self.nodes = path_nodes(maneuver, self.home_pose, node_spacing_deg)
         plant_scenario, k_b = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m)
         plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio)
-        from antenna_drake.config.maneuver import Maneuver
 
         # the loop's systems at rest (a 1 ms hold: the controller tabulates no long reference)
         rest = Maneuver("operating_point", "the loop at rest, linearized at each node", 1e-3)
@@ -166,8 +175,6 @@ class LinearPathModel:
     _loops: list
 
     def _node(self, cl, ctx, X, start: bool) -> _Node:
-        from antenna_drake.control.diagram import SENSOR_PORTS
-        from antenna_drake.loop_analysis.loop import DiscreteLoop, _plant_linearization, _zoh
 
         cl.initialize(ctx, X)
         ctrl = cl.controller
@@ -235,8 +242,6 @@ REFERENCE_STRIDE = 50
 def _reference_response(m, maneuver, t: np.ndarray, xi0_spline):
     """(times, G - xc0): the controller's next state at the operating point with the run's reference, less
     the operating point's controller state (smooth along the path, so it interpolates well)."""
-    from antenna_drake.control.trajectory import evaluate_maneuver
-
     stride = 1 if t.size <= REFERENCE_EVERY_STEP_MAX else REFERENCE_STRIDE
     ts = t[::stride]
     if ts[-1] != t[-1]:
@@ -274,9 +279,6 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     """
     from scipy.interpolate import CubicSpline
 
-    from antenna_drake.control.trajectory import evaluate_maneuver
-    from antenna_drake.control.wind import wind_wrench
-    from antenna_drake.loop_analysis.loop_response import sensor_error_std
 
     wall0 = time.perf_counter()
     if (config.leg_model or scenario.leg_model) != "series_elastic":
@@ -351,8 +353,6 @@ def compare_with_full(full_logs: dict, linear_logs: dict, axis_P=(0.0, 0.0, 1.0)
 
     ``departure_fraction`` = max |e_linear - e_full| / max e_full (the validation's figure).
     """
-    from antenna_drake.pointing import boresight_errors_rad
-    from antenna_drake.rotations import rpy_to_rotation
 
     def err(lg):
         return np.degrees(boresight_errors_rad(rpy_to_rotation(lg["desired_pose"][:, 3:]),

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.control.actuators import add_actuator_drive, selection_matrix
+from antenna_drake.plant import build_plant
 
 _N = kin.NUM_LEGS
 
@@ -38,8 +40,6 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Adder, Demultiplexer, Linearize, MatrixGain
 
-    from antenna_drake.control.actuators import add_actuator_drive, selection_matrix
-    from antenna_drake.plant import build_plant
 
     s = ap.scenario
     se = ap.series_elastic

@@ -32,6 +32,10 @@ import scipy.linalg
 from scipy.optimize import minimize_scalar
 
 from antenna_drake import kinematics as kin
+from antenna_drake.config.maneuver import Maneuver
+from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
+from antenna_drake.control.simulate import scaled_model_scenario
+from antenna_drake.loop_analysis.linearization import plant_linearization
 
 
 @dataclasses.dataclass
@@ -112,8 +116,6 @@ class DiscreteLoop:
 
 def _plant_linearization(closed_loop, root_context):
     """Continuous (A, B_u, B_w, C_y, C_pose) of plant + drives at the state in ``root_context``."""
-    from antenna_drake.loop_analysis.linearization import plant_linearization
-
     ap = closed_loop.plant
     pctx = ap.plant.GetMyContextFromRoot(root_context)
     lag = closed_loop.drive.systems["force_loop"]
@@ -403,9 +405,6 @@ def build_loop_model(scenario, controller=None, *, sensors=None, structural_damp
     A pose other than home is held after a 1 ms move to it (the context's time is set after the move).
     ``setup["static_drive_forces_n"]``: the drive forces that hold the pose (N).
     """
-    from antenna_drake.config.maneuver import Maneuver
-    from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
-    from antenna_drake.control.simulate import scaled_model_scenario
 
     plant_scenario, k_b = with_closed_loop_bushing(scenario, bushing_stiffness_n_per_m)
     plant_scenario, c = with_structural_damping(plant_scenario, structural_damping_ratio)

@@ -40,6 +40,8 @@ from typing import Any
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.control.trajectory import evaluate_maneuver, get_maneuver, quintic_profile
+from antenna_drake.loop_analysis.loop import build_loop_model, discrete_loop
 
 #: Maneuver fractions at which the loop is linearised by default.
 DEFAULT_NODES = (0.0, 0.25, 0.5, 0.75, 1.0)
@@ -90,14 +92,10 @@ class PathLoop:
 
     def maneuver_fraction(self, t_s: np.ndarray) -> np.ndarray:
         """s(t) of the maneuver's time law at times t (s): 0 at the start, 1 after the move."""
-        from antenna_drake.control.trajectory import quintic_profile
-
         return quintic_profile(np.asarray(t_s, float), self.maneuver.move_duration_s)[0]
 
     def desired_poses(self, t_s: np.ndarray) -> np.ndarray:
         """X_d(t) (N, 6), m and rad."""
-        from antenna_drake.control.trajectory import evaluate_maneuver
-
         return evaluate_maneuver(self.maneuver, self.home_pose, np.asarray(t_s, float))[0]
 
     def response(self, t_s, wrench_W=None, sensor_errors=None) -> np.ndarray:
@@ -174,8 +172,6 @@ def build_path_loop(scenario, maneuver, controller=None, *, sensors=None, model_
     model_scale : the controller's platform/payload mass and inertia factor (its gains follow its model).
     nodes : maneuver fractions of the frozen models (one node: an LTI model at that pose).
     """
-    from antenna_drake.control.trajectory import get_maneuver
-    from antenna_drake.loop_analysis.loop import build_loop_model, discrete_loop
 
     man = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     nodes_a = np.asarray(sorted(float(v) for v in nodes))

@@ -22,6 +22,8 @@ import re
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.config.scenario import scenario_to_yaml
+from antenna_drake.loop_analysis import loop as lp
 from antenna_drake.loop_analysis.linear_model import (
     LinearModel,
     loop_state_labels,
@@ -51,8 +53,6 @@ def _finite(x: float) -> float | None:
 
 def loop_transfer_model(scenario, X=None, controller=None, *, loop_break: str = "drives") -> LinearModel:
     """The loop transfer L at pose X (default home), see the module docstring; ValueError for a bad break."""
-    from antenna_drake.config.scenario import scenario_to_yaml
-    from antenna_drake.loop_analysis import loop as lp
 
     leg = parse_loop_break(loop_break)
     X = scenario.home_pose if X is None else np.asarray(X, float)

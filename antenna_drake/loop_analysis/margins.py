@@ -43,6 +43,7 @@ import scipy.linalg
 from scipy.optimize import linear_sum_assignment, minimize, minimize_scalar
 
 from antenna_drake import kinematics as kin
+from antenna_drake.loop_analysis.loop import ModalResponse, _zoh
 
 #: Lowest frequency of the margin grid, Hz.
 F_MIN_HZ = 1e-3
@@ -71,8 +72,6 @@ class DriveLoop:
     loop: object
 
     def __post_init__(self):
-        from antenna_drake.loop_analysis.loop import ModalResponse
-
         self._resp = ModalResponse(self.A, self.B, self.C, np.zeros((self.C.shape[0], self.B.shape[1])))
 
     def response(self, f_hz) -> np.ndarray:
@@ -308,8 +307,6 @@ def delayed_loop(loop, delay_s: float) -> np.ndarray:
     ``x[k+1] = Phi x[k] + e^{A (T - theta)} Gamma(theta) u[k-d-1] + Gamma(T - theta) u[k-d]``
     with ``Gamma(h) = int_0^h e^{A s} ds B_u``. The commands wait in a delay line in the state.
     """
-    from antenna_drake.loop_analysis.loop import _zoh
-
     if loop.A_cont is None:
         raise ValueError("the loop carries no continuous plant (build it with discrete_loop)")
     T = loop.T

@@ -58,8 +58,16 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.controllers import CascadeControllerConfig
+from antenna_drake.config.run import SimulationConfig
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
+from antenna_drake.control.controllers import build_controller, make_context
+from antenna_drake.control.controllers.cascade import IFF_MAX_MODE_FRACTION
+from antenna_drake.control.diagram import closed_loop_bushing_stiffness
+from antenna_drake.control.simulate import scaled_model_scenario
+from antenna_drake.control.wind import wind_wrench
 from antenna_drake.loop_analysis.loop_response import DEFAULT_NODES, build_path_loop, sensor_error_std, stationary_std
 from antenna_drake.loop_analysis.runs import RunSignals, RunSpec, run_all, signal_stats, vector_stats
 
@@ -99,8 +107,6 @@ def ideal_sensors(sensors: SensorsConfig) -> SensorsConfig:
 
 def derived_gains(scenario, controller, sensors: SensorsConfig | None = None) -> dict:
     """The gains the controller derives for ``scenario`` (its ``gains()``; no diagram is built)."""
-    from antenna_drake.closed_form import ClosedFormModel
-    from antenna_drake.control.controllers import build_controller, make_context
 
     ctx = make_context(scenario, ClosedFormModel(scenario), float(controller.control_period_s),
                        scenario.leg_model == "series_elastic", scenario.home_pose, sensors)
@@ -108,8 +114,6 @@ def derived_gains(scenario, controller, sensors: SensorsConfig | None = None) ->
 
 
 def _cascade(controller):
-    from antenna_drake.config.controllers import CascadeControllerConfig
-
     c = CascadeControllerConfig() if controller is None else controller
     if not isinstance(c, CascadeControllerConfig):
         raise ValueError(f"pointing budget: the controller must be cascade (got {type(c).__name__}); the "
@@ -125,8 +129,6 @@ def stiff_variant(scenario, controller, factor: float, sensors: SensorsConfig | 
     scenario (its IFF gain and leak are given as the multiples of the stiff plant's first mode that
     reproduce them). Raises ValueError where the stiff plant's first mode would switch IFF off.
     """
-    from antenna_drake.control.controllers.cascade import IFF_MAX_MODE_FRACTION
-    from antenna_drake.control.diagram import closed_loop_bushing_stiffness
 
     if not factor > 1.0:
         raise ValueError(f"stiffness_factor = {factor!r} must be > 1")
@@ -148,8 +150,6 @@ def stiff_variant(scenario, controller, factor: float, sensors: SensorsConfig | 
 
 def budget_runs(scenario, setup: BudgetSetup | None = None) -> list[RunSpec]:
     """The five runs of the budget chain (module docstring), named as in :data:`BUDGET_RUNS`."""
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.control.simulate import scaled_model_scenario
 
     st = BudgetSetup() if setup is None else setup
     c = _cascade(st.controller)
@@ -269,8 +269,6 @@ class PointingBudget:
 
 def linear_wind_response(path_loop, t_s, wind: WindConfig) -> np.ndarray:
     """Pointing error (N, 3) rad of the path loop driven by the wind model's wrench on the desired path."""
-    from antenna_drake.control.wind import wind_wrench
-
     t = np.asarray(t_s, float)
     return path_loop.response(t, wind_wrench(wind, path_loop.desired_poses(t), t))
 

@@ -17,6 +17,9 @@ import math
 
 import numpy as np
 
+from antenna_drake.control.trajectory import evaluate_maneuver
+from antenna_drake.loop_analysis.loop import analyse, build_loop_model
+
 #: Largest workspace grid (N x N poses).
 MAX_GRID = 15
 #: Half range of the workspace grid's roll and pitch, deg.
@@ -31,8 +34,6 @@ POSE_KEYS = ("stable", "disk_margin_db", "disk_margin_deg", "disk_margin_hz", "d
 
 def maneuver_poses(maneuver, home_pose, num: int) -> list[dict]:
     """``num`` poses at equal times over the move (start and end included): t_s and X (m, rad)."""
-    from antenna_drake.control.trajectory import evaluate_maneuver
-
     t = np.linspace(0.0, float(maneuver.move_duration_s), int(num))
     X = evaluate_maneuver(maneuver, np.asarray(home_pose, float), t)[0]
     return [{"t_s": float(ti), "X": Xi} for ti, Xi in zip(t, X)]
@@ -89,8 +90,6 @@ def pose_margins(scenario, controller, poses: list[dict], *, model_scale: float 
     :func:`~antenna_drake.loop_analysis.loop.analyse` result at the worst pose, ``worst_pose_index``
     its index in ``poses``.
     """
-    from antenna_drake.loop_analysis.loop import analyse, build_loop_model
-
     home = np.asarray(scenario.home_pose, float)
     limit = float(scenario.legs.force_limit_n)
     records, full, unholdable, index = [], [], [], []

@@ -17,6 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake.control.simulate import simulate_closed_loop
+from antenna_drake.pointing import boresight_error_vectors
+
 
 @dataclasses.dataclass
 class RunSpec:
@@ -64,8 +67,6 @@ class RunSignals:
         """Small-angle boresight error vectors (N, 3) deg of this run's (or the given) roll/pitch/yaw errors
         along its commanded poses (:func:`antenna_drake.pointing.boresight_error_vectors`: linear in the
         errors, so differences of runs on the same commanded path add up)."""
-        from antenna_drake.pointing import boresight_error_vectors
-
         if self.desired_pose is None:
             raise ValueError(f"run {self.name}: no commanded poses recorded (boresight errors need them)")
         e = self.rpy_error_deg if rpy_error_deg is None else np.asarray(rpy_error_deg, float)
@@ -83,8 +84,6 @@ class RunSignals:
 
 def run_one(spec: RunSpec) -> RunSignals:
     """Simulate ``spec`` (health failures propagate as :class:`SimulationHealthError`)."""
-    from antenna_drake.control.simulate import simulate_closed_loop
-
     t0 = time.perf_counter()
     r = simulate_closed_loop(spec.scenario, spec.maneuver, spec.config, controller_scenario=spec.controller_scenario)
     return RunSignals.from_result(spec.name, r, time.perf_counter() - t0)

@@ -20,6 +20,8 @@ from antenna_drake.orbits.attitude import TILT_LIMIT_DEG, base_rotation, leg_spe
 from antenna_drake.orbits.passes import Pass
 from antenna_drake.orbits.path import PathManeuver
 from antenna_drake.orbits.topocentric import format_utc, look_angles
+from antenna_drake.pointing import boresight_errors_rad, boresight_summary
+from antenna_drake.rotations import rpy_to_rotation
 
 #: Sample period of a pass's attitude (the path the closed loop follows is a cubic spline through it), s.
 ATTITUDE_STEP_S = 0.5
@@ -98,8 +100,6 @@ def path_of(track: PassTrack, setup: TrackSetup, name: str) -> PathManeuver:
 
 def flown_figures(time_s, desired_pose, platform_pose, actuator_forces_n, actuator_speed_m_s, axis_P=(0, 0, 1)) -> dict:
     """Pointing (:func:`antenna_drake.pointing.boresight_summary`), leg force and speed peaks of a flown run."""
-    from antenna_drake.pointing import boresight_errors_rad, boresight_summary
-    from antenna_drake.rotations import rpy_to_rotation
 
     R_d, R = rpy_to_rotation(desired_pose[:, 3:]), rpy_to_rotation(platform_pose[:, 3:])
     out = boresight_summary(time_s, R_d, R, axis_P)

@@ -20,7 +20,20 @@ import math
 
 import numpy as np
 
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.uncertainty import load_uncertainty
+from antenna_drake.paper.hypotheses import height_table, hypotheses_table
+from antenna_drake.paper.predictions import (
+    config_for_study,
+    default_uncertainty_path,
+    predict,
+    scenario_covariance,
+    table2_study,
+    table4_study,
+)
+from antenna_drake.plots.uncertainty import plot_bands
 from antenna_drake.report import Section, Table
+from antenna_drake.uncertainty.inputs import build_input_model
 
 #: Monte Carlo draws per study in the default run and in ``--short`` (tests).
 SAMPLES = {"table2": 48, "table34": 24, "workspace": 64, "control": 8}
@@ -70,10 +83,6 @@ def inside_counts(prediction) -> dict:
 
 def identifiability_table(opt) -> Table:
     """The calibrated payload and the assumed geometry: their spread before and after Table 3 (linear-Gaussian)."""
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.config.uncertainty import load_uncertainty
-    from antenna_drake.paper.predictions import config_for_study, default_uncertainty_path, scenario_covariance
-    from antenna_drake.uncertainty.inputs import build_input_model
 
     cfg = config_for_study(load_uncertainty(default_uncertainty_path()), {})
     cov, source = scenario_covariance("paper_calibrated", cfg)
@@ -113,8 +122,6 @@ def identifiability_table(opt) -> Table:
 
 def study_hypotheses(opt) -> Section:
     """What the paper's numbers tell us: hypotheses about its unstated assumptions, and identifiability."""
-    from antenna_drake.paper.hypotheses import height_table, hypotheses_table
-
     hyp = opt.hypotheses()
     h = {x.key: x for x in hyp["hypotheses"]}
     text = (
@@ -137,8 +144,6 @@ def study_hypotheses(opt) -> Section:
 
 def study_uncertainty(opt) -> Section:
     """Tables 2, 3, 4 and the workspace with 95 % bands, and whether the paper's values lie inside."""
-    from antenna_drake.paper.predictions import predict, table2_study, table4_study
-    from antenna_drake.plots.uncertainty import plot_bands
 
     hyp = opt.hypotheses()
     w = opt.workers
@@ -203,8 +208,6 @@ def _subset(prediction, names):
 
 def study_control_uncertainty(opt) -> Section:
     """The closed loop's band: the paper maneuver on drawn plants, the controller's model the nominal scenario."""
-    from antenna_drake.paper.predictions import predict
-
     p = predict("control", samples=_samples(opt, "control"), seed=SEED, workers=opt.workers, method="montecarlo")
     t = prediction_table(p, "control_bands", "Closed-loop tracking of the paper maneuver, 95 % band",
                          "Plant drawn from the uncertainty of paper_calibrated; the controller's model is the nominal "

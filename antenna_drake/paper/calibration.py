@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from antenna_drake.calibration import CalibrationResult, calibrate
-from antenna_drake.config.scenario import Scenario
+from antenna_drake.calibration import CalibrationResult, calibrate, covariance_record
+from antenna_drake.config.scenario import Scenario, load_scenario
+from antenna_drake.config.uncertainty import covariance_to_yaml
+from antenna_drake.paper.values import TABLE3_FREQUENCIES_HZ
 
 #: Parameters fitted to the paper's Table 3 (initial position, K1) and their bounds.
 PAPER_CALIBRATION_PARAMETERS = {
@@ -34,8 +36,6 @@ def calibrate_paper(scenario: Scenario | None = None, frequency_uncertainty_rel:
     relative uncertainty of each of the paper's frequencies behind the reported
     covariance (default 0.5 %, an assumption: the paper gives none).
     """
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.paper.values import TABLE3_FREQUENCIES_HZ
 
     s = load_scenario("paper_k1") if scenario is None else scenario
     return calibrate(s, TABLE3_FREQUENCIES_HZ[("initial", "K1")], PAPER_CALIBRATION_PARAMETERS,
@@ -73,8 +73,6 @@ CALIBRATED_SCENARIO = "paper_calibrated"
 def paper_calibration_files(result: CalibrationResult | None = None,
                             name: str = CALIBRATED_SCENARIO) -> tuple[str, str]:
     """The texts of the calibrated scenario file and of its covariance file, from ``result`` (default: a fresh fit)."""
-    from antenna_drake.calibration import covariance_record
-    from antenna_drake.config.uncertainty import covariance_to_yaml
 
     res = calibrate_paper() if result is None else result
     cov = covariance_record(res, name, (0.0, 0.0, 0.0))

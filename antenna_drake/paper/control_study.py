@@ -24,6 +24,23 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake.config.controllers import (
+    CascadeControllerConfig,
+    WorkspaceControllerConfig,
+    default_controller_config,
+)
+from antenna_drake.config.maneuver import get_maneuver
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.control.simulate import scaled_model_scenario
+from antenna_drake.loop_analysis import loop as L
+from antenna_drake.loop_analysis.envelope import validate, wind_envelope
+from antenna_drake.loop_analysis.loop_response import build_path_loop
+from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, budget_runs, pointing_budget
+from antenna_drake.loop_analysis.pose_margins import maneuver_poses, pose_margins, workspace_poses
+from antenna_drake.loop_analysis.runs import RunSpec, run_batch
+from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
+from antenna_drake.plots import control as plots
 from antenna_drake.report import Section, Table
 
 #: Scenarios of the margins table.
@@ -45,8 +62,6 @@ TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
 
 def short_maneuver(duration_s: float = 0.3):
     """``--short``: the paper maneuver's rotations scaled to ``duration_s`` at the same peak accelerations."""
-    from antenna_drake.config.maneuver import get_maneuver
-
     m = get_maneuver("paper")
     k = (duration_s / m.move_duration_s) ** 2
     return dataclasses.replace(m, name="paper_short", move_duration_s=duration_s,
@@ -55,19 +70,11 @@ def short_maneuver(duration_s: float = 0.3):
 
 
 def _p_only():
-    from antenna_drake.config.controllers import CascadeControllerConfig
-
     return CascadeControllerConfig(integral_action=False)
 
 
 def _run_specs(short: bool, setup):
     """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
-    from antenna_drake.config.controllers import WorkspaceControllerConfig
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.control.simulate import scaled_model_scenario
-    from antenna_drake.loop_analysis.pointing_budget import budget_runs
-    from antenna_drake.loop_analysis.runs import RunSpec
 
     payloads = PAYLOADS[:1] if short else PAYLOADS
     specs = []
@@ -90,9 +97,6 @@ def _run_specs(short: bool, setup):
 
 def loop_entry(name: str, law: str) -> dict:
     """Linear analysis of ``law`` on scenario ``name`` (as ``antenna-drake loop``): a table row and plot data."""
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis import loop as L
 
     cl, ctx, _ = L.build_loop_model(load_scenario(name), default_controller_config(law))
     lp = L.discrete_loop(cl, ctx)
@@ -132,10 +136,6 @@ def _num(x) -> float:
 
 def pose_entry(name: str, pose_set: str) -> dict:
     """The cascade's margins over ``pose_set`` (``maneuver``: the paper move; ``workspace``: the roll/pitch grid)."""
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis.pose_margins import maneuver_poses, pose_margins, workspace_poses
 
     s = load_scenario(name)
     poses = (maneuver_poses(get_maneuver("paper"), s.home_pose, POSE_SET_SIZES["maneuver"]) if pose_set == "maneuver"
@@ -373,13 +373,6 @@ def _envelope_tables(envelopes, loops, path, bound):
 
 def study_control(opt) -> Section:
     """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant (module docstring)."""
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis.envelope import validate, wind_envelope
-    from antenna_drake.loop_analysis.loop_response import build_path_loop
-    from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
-    from antenna_drake.loop_analysis.runs import run_batch
-    from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
-    from antenna_drake.plots import control as plots
 
     short = bool(opt.short)
     setup = BudgetSetup(maneuver=short_maneuver(), nodes=(0.0, 1.0)) if short else BudgetSetup(nodes=STUDY_NODES)

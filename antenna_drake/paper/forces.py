@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 
 from antenna_drake import motion
-from antenna_drake.config.scenario import Scenario
+from antenna_drake.config.scenario import Scenario, load_scenario
 from antenna_drake.loads import add_load, block_load, replace_payload_mass
 from antenna_drake.paper import values as pv
 
@@ -102,8 +102,6 @@ def table2_study(scenario: Scenario, amplitude_deg: float = pv.TABLE2_SWING_AMPL
 def run_setup(setup: Table2Setup, num_samples: int = motion.DEFAULT_SAMPLES,
               scenario: Scenario | None = None) -> list[motion.ForceStudyResult]:
     """:func:`table2_study` as ``setup`` says (the scenario loaded by name unless given)."""
-    from antenna_drake.config.scenario import load_scenario
-
     s = load_scenario(setup.scenario) if scenario is None else scenario
     return table2_study(s, period_s=setup.period_s, num_samples=num_samples, shape=setup.shape,
                         load_semantics=setup.load_semantics, load_com_height_m=setup.load_com_height_m)

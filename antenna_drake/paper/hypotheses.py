@@ -40,8 +40,13 @@ import dataclasses
 
 import numpy as np
 
+from antenna_drake import motion
+from antenna_drake.closed_form import ClosedFormModel
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.kinematics import NUM_LEGS
 from antenna_drake.paper import values as pv
+from antenna_drake.paper.forces import load_case_scenario
+from antenna_drake.report import Table
 
 #: Heights of the added load's centre of mass above C tested for H2, m.
 H2_HEIGHTS_M = (0.0, 0.1, 0.2, 0.5)
@@ -73,9 +78,6 @@ def paper_rows(load_kg: float) -> np.ndarray:
 def swing_maxima(scenario, shape: str, signs=(1.0, 1.0), load_kg: float = 0.0, semantics: str = "add",
                  com_height_m: float | None = None, period_s: float = 8.0, num_samples: int = 201) -> np.ndarray:
     """Our maximum |force| per leg (2, 6) for roll and pitch of 20 deg in the senses ``signs``, our numbering, N."""
-    from antenna_drake import motion
-    from antenna_drake.closed_form import ClosedFormModel
-    from antenna_drake.paper.forces import load_case_scenario
 
     sc, _ = load_case_scenario(scenario, load_kg, semantics, com_height_m)
     model = ClosedFormModel(sc)
@@ -137,8 +139,6 @@ class Hypothesis:
 
 def evaluate_hypotheses(num_samples: int = 201) -> dict:
     """All hypotheses with their residuals, and the chosen numbering (see the module docstring)."""
-    from antenna_drake.config.scenario import load_scenario
-
     k1, cal = load_scenario("paper_k1"), load_scenario("paper_calibrated")
     L = pv.TABLE2_LOAD_KG
     P0, P10 = paper_rows(0.0), paper_rows(L)
@@ -161,7 +161,6 @@ def evaluate_hypotheses(num_samples: int = 201) -> dict:
         {"no_load_sorted_rms": sorted_rms(h0[0], P0), "ten_t_sorted_rms": sorted_rms(h0[1], P10),
          "no_load_level_ratio": float(np.mean(P0) / np.mean(h0[0]))}))
     # H1: the initial force of every leg is the payload's weight share; the paper's legs 4 and 5 keep theirs.
-    from antenna_drake.closed_form import ClosedFormModel
 
     static = ClosedFormModel(cal).actuator_forces(cal.home_pose, np.zeros(6), np.zeros(6))
     start_paper = float(np.mean(P0[:, 3:5]))
@@ -237,15 +236,11 @@ def _next_distinct(ranked: list[Numbering]) -> Numbering:
 
 
 def _added(scenario, load_kg, h):
-    from antenna_drake.paper.forces import load_case_scenario
-
     return load_case_scenario(scenario, load_kg, "add", h)[0]
 
 
 def hypotheses_table(result: dict):
     """The report table of :func:`evaluate_hypotheses`."""
-    from antenna_drake.report import Table
-
     rows = [[h.key, h.statement, h.predicts, h.uses, h.tested_on,
              "" if h.residual_used is None else round(h.residual_used, 3), round(h.residual_unused, 3), h.verdict]
             for h in result["hypotheses"]]
@@ -261,8 +256,6 @@ def hypotheses_table(result: dict):
 
 def height_table(result: dict):
     """H2: the 10 t rows' residual against the added load's centre-of-mass height (an inference, not a fit)."""
-    from antenna_drake.report import Table
-
     h2 = next(h for h in result["hypotheses"] if h.key == "H2")
     rows = [[float(h), v] for h, v in h2.detail["ten_t_sorted_rms_by_height_m"].items()]
     rows.append(["replaces the payload: block 0.5 m above C (H0)", h2.detail["ten_t_sorted_rms_replace"]])

@@ -21,8 +21,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from antenna_drake import kinematics as kin
+from antenna_drake.calibration import covariance_path
+from antenna_drake.config.scenario import DEFAULT_SCENARIO, load_scenario, resolve_scenario_path, scenario_dir
+from antenna_drake.config.uncertainty import UncertaintyConfig, load_covariance, load_uncertainty
 from antenna_drake.paper import values as pv
-from antenna_drake.uncertainty.inputs import StudyParameter
+from antenna_drake.paper.forces import SHIPPED
+from antenna_drake.paper.hypotheses import evaluate_hypotheses
+from antenna_drake.uncertainty.inputs import StudyParameter, build_input_model
 from antenna_drake.uncertainty.metrics import (
     ClosedLoopMetric,
     ModalCase,
@@ -31,7 +36,8 @@ from antenna_drake.uncertainty.metrics import (
     SwingCase,
     SwingForcesMetric,
 )
-from antenna_drake.uncertainty.propagation import Entry, Study
+from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
+from antenna_drake.uncertainty.propagation import Entry, Study, propagate
 
 STUDIES = ("table2", "table3", "table4", "workspace", "control")
 #: Harmonic settings of Table 4 (Sec. 4.2): 500 N, zeta 0.02, 0-100 Hz, the 50-per-decade grid.
@@ -102,8 +108,6 @@ def table2_study(numbering: tuple[int, ...] | None = None, num_samples: int = 10
 
     ``None`` takes the numbering :func:`antenna_drake.paper.hypotheses.evaluate_hypotheses` chooses.
     """
-    from antenna_drake.paper.forces import SHIPPED
-    from antenna_drake.paper.hypotheses import evaluate_hypotheses
 
     signs = (1.0, 1.0)
     if numbering is None:
@@ -149,8 +153,6 @@ def control_study(controller_scenario=None, duration_s: float | None = None) -> 
     nominal scenario, as :func:`predict` sets it: a controller designed for the
     assumed values flying the uncertain mechanism).
     """
-    from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
-
     metric = ClosedLoopMetric("paper", duration_s, controller_scenario)
     units = {"max_boresight_error_deg": "deg", "max_tracking_error_deg": "deg", "max_position_error_m": "m",
              "max_actuator_force_n": "N"}
@@ -178,16 +180,11 @@ def make_study(name: str, **options) -> Study:
 
 
 def default_uncertainty_path() -> Path:
-    from antenna_drake.config.scenario import scenario_dir
-
     return scenario_dir() / "uncertainty" / "paper_uncertainty.yaml"
 
 
 def scenario_covariance(scenario_name_or_path: str | None, config):
     """The calibration covariance of a scenario (or None) and where it came from, as ``config`` says."""
-    from antenna_drake.calibration import covariance_path
-    from antenna_drake.config.scenario import DEFAULT_SCENARIO, resolve_scenario_path
-    from antenna_drake.config.uncertainty import load_covariance
 
     choice = config.calibration_covariance
     if choice == "none":
@@ -219,10 +216,6 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
     """
     import dataclasses
 
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.config.uncertainty import UncertaintyConfig, load_uncertainty
-    from antenna_drake.uncertainty.inputs import build_input_model
-    from antenna_drake.uncertainty.propagation import propagate
 
     scenario = load_scenario(scenario_name_or_path, overrides)
     if isinstance(study, str):

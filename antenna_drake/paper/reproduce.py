@@ -14,6 +14,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
+from antenna_drake.metadata import run_metadata
 from antenna_drake.paper.band_studies import study_control_uncertainty, study_hypotheses, study_uncertainty
 from antenna_drake.paper.sizing_study import study_sizing
 from antenna_drake.paper.studies import (
@@ -72,8 +74,6 @@ def _previous_times(out: Path, names: list[str]) -> list[float] | None:
 
 def run(opt: ReproduceOptions) -> dict:
     """Run the studies and write everything into ``opt.out``; returns the summary."""
-    from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
-    from antenna_drake.metadata import run_metadata
 
     out = Path(opt.out)
     names = list(opt.only) if opt.only else list(STUDIES)

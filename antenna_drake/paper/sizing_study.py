@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import math
 
+from antenna_drake import sizing
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.plots.sizing import plot_sizing
 from antenna_drake.report import Section, Table
 
 #: (label, scenario, added_load_kg, load_kg) of the readings, the report's own first.
@@ -40,9 +43,6 @@ def sizing_rows(results) -> list[list]:
 
 def study_sizing(opt) -> Section:
     """Actuator sizing (closed form) for the readings of the paper's 10 t (module docstring)."""
-    from antenna_drake import sizing
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.plots.sizing import plot_sizing
 
     samples = 401 if opt.short else 2001
     results = []

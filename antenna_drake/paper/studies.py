@@ -14,7 +14,18 @@ from typing import Any
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.report import Section, Table
+from antenna_drake import motion
+from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.paper.calibration import calibrate_paper
+from antenna_drake.paper.control_study import study_control as run
+from antenna_drake.paper.forces import SHIPPED, run_setup
+from antenna_drake.paper.tables import table2_report, table3, table4
+from antenna_drake.paper.values import TABLE2_MAX_FORCE_N
+from antenna_drake.plots.forces import plot_figures_7_8
+from antenna_drake.plots.kinematics import plot_motion_forms, plot_workspace
+from antenna_drake.plots.modal import plot_frf, plot_mode_shapes
+from antenna_drake.report import Section, Table, percent_difference
 
 
 @dataclasses.dataclass
@@ -46,8 +57,6 @@ class ReproduceOptions:
 
 def study_kinematics(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.1 and Fig. 5: motion forms, leg lengths, workspace."""
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.plots.kinematics import plot_motion_forms, plot_workspace
 
     s = load_scenario("paper_k1")
     g = s.geometry()
@@ -96,11 +105,6 @@ def study_kinematics(opt: ReproduceOptions) -> Section:
 
 def study_forces(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.2, Table 2, Figs. 7-8: actuator forces along roll and pitch, under hypotheses H1-H4."""
-    from antenna_drake import motion
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.paper.forces import SHIPPED, run_setup
-    from antenna_drake.paper.tables import table2_report
-    from antenna_drake.plots.forces import plot_figures_7_8
 
     hyp = opt.hypotheses()
     numbering = hyp["numbering"].ours
@@ -131,15 +135,11 @@ def study_forces(opt: ReproduceOptions) -> Section:
 
 
 def _paper_rows():
-    from antenna_drake.paper.values import TABLE2_MAX_FORCE_N
-
     return list(TABLE2_MAX_FORCE_N.values())
 
 
 def study_calibration(opt: ReproduceOptions) -> Section:
     """Model updating: the modal payload fitted to Table 3 (initial position, K1) only."""
-    from antenna_drake.paper.calibration import calibrate_paper
-
     res = calibrate_paper()
     opt._calibration = res  # reused by the modal and harmonic studies
     rows = [[n, res.bounds[n][0], res.bounds[n][1], res.initial[n], res.fitted[n], float(np.expm1(res.log_std[j])),
@@ -167,8 +167,6 @@ def study_calibration(opt: ReproduceOptions) -> Section:
 
 def study_control(opt: ReproduceOptions) -> Section:
     """Paper Sec. 5, Figs. 11-12: the closed loop (:func:`antenna_drake.paper.control_study.study_control`)."""
-    from antenna_drake.paper.control_study import study_control as run
-
     return run(opt)
 
 
@@ -187,10 +185,6 @@ def _calibrated(opt: ReproduceOptions):
 
 def study_modal(opt: ReproduceOptions) -> Section:
     """Paper Sec. 4.1, Table 3: natural frequencies and mode shapes, initial position and roll 20 deg, K1 and K2."""
-    from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
-    from antenna_drake.paper.tables import table3
-    from antenna_drake.plots.modal import plot_mode_shapes
-    from antenna_drake.report import percent_difference
 
     s = _calibrated(opt)
     an = ModalAnalyser(s)
@@ -235,10 +229,6 @@ def study_modal(opt: ReproduceOptions) -> Section:
 
 def study_harmonic(opt: ReproduceOptions) -> Section:
     """Paper Sec. 4.2, Table 4, Figs. 9-10: harmonic response to 500 N at the platform centre, zeta 0.02."""
-    from antenna_drake.analysis.modal import ModalAnalyser
-    from antenna_drake.paper.tables import table4
-    from antenna_drake.plots.modal import plot_frf
-    from antenna_drake.report import percent_difference
 
     s = _calibrated(opt)
     rows4 = table4(ModalAnalyser(s), method="linearize", num_frequencies=501 if opt.short else 2001)

@@ -12,6 +12,7 @@ import numpy as np
 from antenna_drake.analysis.frf import harmonic_response
 from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
 from antenna_drake.paper import values as pv
+from antenna_drake.report import Table, percent_difference
 
 POSITIONS = pv.TABLE3_POSITIONS_ROLL_DEG
 
@@ -104,8 +105,6 @@ def table2_report(results, numbering, label: str):
 
     ``numbering[k]`` is our leg (0-based) for the paper's leg k (hypothesis H4).
     """
-    from antenna_drake.report import Table, percent_difference
-
     idx = list(numbering)
     rows = []
     for r in results:

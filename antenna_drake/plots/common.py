@@ -5,6 +5,8 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
+from antenna_drake.io import atomic_write_bytes
+
 
 def png_bytes(fig, dpi: int = 110) -> bytes:
     """The figure as PNG bytes (the figure stays open)."""
@@ -15,8 +17,6 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
 
 def save_png(fig, path: str | Path, dpi: int = 110, close: bool = True) -> Path:
     """Write ``fig`` to ``path`` as PNG atomically (never half-written); close it unless ``close=False``."""
-    from antenna_drake.io import atomic_write_bytes
-
     data = png_bytes(fig, dpi)
     if close:
         import matplotlib.pyplot as plt

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.analysis.workspace import workspace_grid
 
 
 def plot_mechanism(geometry: kin.Geometry, X: np.ndarray, ax=None, title: str = "", reflector_radius_m: float = 0.9):
@@ -62,8 +63,6 @@ def plot_workspace(geometry: kin.Geometry, limit_deg: float = 25.0, count: int =
     required range +-``requirement_deg`` (the paper's +-20 deg by default).
     """
     import matplotlib.pyplot as plt
-
-    from antenna_drake.analysis.workspace import workspace_grid
 
     w = workspace_grid(geometry, limit_deg, count)
     ext = [w["roll_deg"][0], w["roll_deg"][-1], w["pitch_deg"][0], w["pitch_deg"][-1]]

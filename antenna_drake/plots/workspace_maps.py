@@ -6,13 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.plots.common import save_png
+from antenna_drake.sweep import load_sweep_csv
+from antenna_drake.workspace_maps import LABELS, force_column, grid_values
+
 
 def plot_workspace_map(data, value: str, x: str = "roll_deg", y: str = "pitch_deg", where=None,
                        ax=None, cmap: str = "viridis", title: str | None = None):
     """Heat map of one sweep column over the (x, y) grid (see :func:`~antenna_drake.workspace_maps.grid_values`); returns the axes."""
     import matplotlib.pyplot as plt
-
-    from antenna_drake.workspace_maps import LABELS, grid_values
 
     xs, ys, Z = grid_values(data, value, x, y, where)
     if ax is None:
@@ -35,9 +37,6 @@ def plot_workspace_maps(data, out_dir: str | Path | None = None, x: str = "roll_
     """
     import matplotlib.pyplot as plt
 
-    from antenna_drake.plots.common import save_png
-    from antenna_drake.sweep import load_sweep_csv
-    from antenna_drake.workspace_maps import LABELS, force_column
 
     d = data if isinstance(data, dict) else load_sweep_csv(data)
     cols = [c for c in ("freq_1_hz",) if c in d] + [force_column(d)]

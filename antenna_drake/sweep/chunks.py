@@ -25,8 +25,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from antenna_drake import __version__
 from antenna_drake import kinematics as kin
-from antenna_drake.config.scenario import Scenario, ScenarioError
+from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_to_yaml
 from antenna_drake.parameters import PARAMETERS, apply_parameters, sample_poses
 from antenna_drake.sweep.errors import SweepSpecError
 from antenna_drake.sweep.metrics import GroupContext, Metric
@@ -202,8 +203,6 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
 
 def fingerprint(scenario: Scenario, names: Sequence[str], metrics: Sequence[Metric]) -> str:
     """SHA-256 (hex) of what decides a sweep's results: version, scenario, parameter names, metric settings."""
-    from antenna_drake import __version__
-    from antenna_drake.config.scenario import scenario_to_yaml
 
     doc = json.dumps({
         "version": __version__,

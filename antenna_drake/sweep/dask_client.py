@@ -28,6 +28,7 @@ import stat
 from pathlib import Path
 
 from antenna_drake.config.validation import ConfigError
+from antenna_drake.config.yaml_io import parse_mapping, read_config_text
 from antenna_drake.sweep.errors import SweepSpecError
 
 SCHEMES = ("tcp", "tls")
@@ -59,8 +60,6 @@ def check_address(address: str) -> tuple[str, str]:
 
 def load_security(path: str | Path) -> dict:
     """The settings of a security file, checked (see the module docstring)."""
-    from antenna_drake.config.yaml_io import parse_mapping, read_config_text
-
     try:
         data = parse_mapping(read_config_text(path, "security file"), f"security file {path}")
     except ConfigError as e:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from antenna_drake.config.scenario import Scenario, validate_scenario
 from antenna_drake.config.validation import ConfigError, in_range, integer
-from antenna_drake.sweep import executors, store
+from antenna_drake.sweep import dask_client, executors, store
 from antenna_drake.sweep.chunks import (
     STATUSES,
     ChunkResult,
@@ -74,8 +74,6 @@ class _Dask:
     """A client for the run: ours (closed at the end) or the caller's."""
 
     def __init__(self, scheduler, security, timeout_s: float):
-        from antenna_drake.sweep import dask_client
-
         self.own = not hasattr(scheduler, "submit")
         if self.own:
             self.label, self.settings = dask_client.check_scheduler(scheduler, security)
@@ -86,8 +84,6 @@ class _Dask:
         self.timeout_s = timeout_s
 
     def connect(self):
-        from antenna_drake.sweep import dask_client
-
         if self.client is None:
             self.client = dask_client.connect(self.label, self.settings, self.timeout_s)
         return executors.DaskExecutor(self.client, self.label, self.timeout_s)

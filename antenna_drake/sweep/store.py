@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.signals import signals_held
 from antenna_drake.sweep.errors import SweepOutputError, SweepWriteError
 
 FORMAT = "antenna-drake sweep parts 2"
@@ -411,8 +412,6 @@ class PartsStore:
         a finished chunk unrecorded, recomputed by the resumed run (one CI run of the resume test, whose SIGINT
         follows the appearance of the third chunk file, found 4 files and reused 3).
         """
-        from antenna_drake.signals import signals_held
-
         name = self.chunk_name(index, chunk_id)
         data = text.encode("utf-8")
         rec = {"chunk": int(index), "file": name, "rows": data.count(b"\n"), "bytes": len(data),

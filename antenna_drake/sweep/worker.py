@@ -24,6 +24,8 @@ import sys
 import threading
 import time
 
+from antenna_drake.sweep.chunks import run_chunk
+
 #: How often a worker checks that its parent is alive (s).
 PARENT_POLL_S = 0.2
 _HEADER = struct.Struct("<Q")
@@ -67,8 +69,6 @@ def serve(rfd: int, wfd: int, parent_pid: int) -> None:
     import pickle
 
     import cloudpickle
-
-    from antenna_drake.sweep.chunks import run_chunk
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)

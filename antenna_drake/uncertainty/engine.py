@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from antenna_drake.parameters import PARAMETERS, apply_parameters, get_parameter
+from antenna_drake.sweep import evaluate_samples
 from antenna_drake.uncertainty.metrics import StudyMetric, scenario_key
 
 
@@ -80,8 +81,6 @@ def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int 
 
     ``columns`` are registry parameter names and names of ``metric.study_parameters``.
     """
-    from antenna_drake.sweep import evaluate_samples
-
     columns = list(columns)
     rows = np.atleast_2d(np.asarray(rows, float))
     study_names = list(metric.study_parameters)

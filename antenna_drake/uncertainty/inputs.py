@@ -45,10 +45,11 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from antenna_drake.config.scenario import Scenario
+from antenna_drake.calibration import default_frequency_model
+from antenna_drake.config.scenario import Scenario, scenario_to_yaml
 from antenna_drake.config.uncertainty import CalibrationCovariance, UncertainQuantity, UncertaintyConfig
 from antenna_drake.config.validation import ConfigError
-from antenna_drake.parameters import PARAMETERS, get_parameter
+from antenna_drake.parameters import PARAMETERS, apply_parameters, get_parameter
 
 
 class InputError(ConfigError):
@@ -249,9 +250,6 @@ def assumed_sensitivity(scenario: Scenario, cov: CalibrationCovariance, names: l
     rigid-loop modes ``cov.mode_indices`` at ``cov.pose_rpy_deg``), step
     ``steps[name]`` in the parameter's unit (a zero step gives a zero column).
     """
-    from antenna_drake.calibration import default_frequency_model
-    from antenna_drake.config.scenario import scenario_to_yaml
-    from antenna_drake.parameters import apply_parameters
 
     key = None
     if frequency_model is None:  # the default model is deterministic: reuse a result of this process

@@ -29,8 +29,18 @@ import math
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake import motion
+from antenna_drake.analysis.frf import harmonic_response
+from antenna_drake.analysis.modal import ModalAnalyser
+from antenna_drake.config.model_error import ModelErrorConfig
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.sensors import SensorsConfig
+from antenna_drake.control.simulate import simulate_closed_loop
+from antenna_drake.kinematics import pose_from_rpy_deg, reachable_angle_range_deg
+from antenna_drake.loads import add_load, block_load, replace_payload_mass
 from antenna_drake.parameters import get_parameter
 from antenna_drake.sweep import Metric
+from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS, model_error_from_values
 
 
 def scenario_key(scenario, names) -> tuple:
@@ -111,9 +121,6 @@ class ModalCasesMetric(StudyMetric):
         self.columns = tuple(cols)
 
     def compute(self, scenario, values):
-        from antenna_drake.analysis.frf import harmonic_response
-        from antenna_drake.analysis.modal import ModalAnalyser
-        from antenna_drake.kinematics import pose_from_rpy_deg
 
         an = ModalAnalyser(scenario)
         out = {}
@@ -171,8 +178,6 @@ class SwingForcesMetric(StudyMetric):
                              for c in [*(f"leg{i + 1}_n" for i in range(kin.NUM_LEGS)), "max_n"])
 
     def compute(self, scenario, values):
-        from antenna_drake import motion
-        from antenna_drake.loads import add_load, block_load, replace_payload_mass
 
         out = {}
         for k, c in enumerate(self.cases):
@@ -200,8 +205,6 @@ class ReachableRangeMetric(StudyMetric):
         self.limit_deg, self.resolution_deg = float(limit_deg), float(resolution_deg)
 
     def compute(self, scenario, values):
-        from antenna_drake.kinematics import reachable_angle_range_deg
-
         g = scenario.geometry()
         out = {}
         for axis, nm in enumerate(("roll", "pitch")):
@@ -230,10 +233,6 @@ def closed_loop_metrics(scenario, maneuver="paper", duration_s: float | None = N
     :class:`~antenna_drake.config.sensors.SensorsConfig` (default: noise on, seed 0). The boresight error
     is the run summary's (about the scenario's boresight axis).
     """
-    from antenna_drake.config.model_error import ModelErrorConfig
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.sensors import SensorsConfig
-    from antenna_drake.control.simulate import simulate_closed_loop
 
     cfg = SimulationConfig(duration_s=duration_s, wind=wind, sensors=SensorsConfig() if sensors is None else sensors,
                            model_error=ModelErrorConfig() if model_error is None else model_error)
@@ -254,15 +253,11 @@ class ClosedLoopMetric(StudyMetric):
     columns = CLOSED_LOOP_COLUMNS
 
     def __init__(self, maneuver: str = "paper", duration_s: float | None = None, controller_scenario=None):
-        from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
-
         super().__init__()
         self.maneuver, self.duration_s = str(maneuver), duration_s
         self.controller_scenario = controller_scenario
         self.study_parameters = {k: float(p.nominal) for k, p in STUDY_PARAMETERS.items()}
 
     def compute(self, scenario, values):
-        from antenna_drake.uncertainty.model_error import model_error_from_values
-
         return closed_loop_metrics(scenario, self.maneuver, self.duration_s, self.controller_scenario,
                                    model_error=model_error_from_values(values))

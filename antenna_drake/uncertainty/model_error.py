@@ -17,6 +17,10 @@ from typing import Any
 import numpy as np
 
 from antenna_drake.config.model_error import ModelErrorConfig
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.sensors import SensorsConfig
+from antenna_drake.control.simulate import simulate_closed_loop
+from antenna_drake.control.trajectory import get_maneuver
 from antenna_drake.uncertainty.inputs import StudyParameter
 
 #: Scalar terms of :class:`ModelErrorConfig` a study draws: field -> (unit, meaning).
@@ -72,10 +76,6 @@ def bias_per_term(scenario, error: ModelErrorConfig, maneuver="paper", hold_s: f
     "terms": [{"term", "value", "final_boresight_error_deg", "bias_deg"}, ...]}`` (``bias_deg``: the
     term's final error minus the exact model's), the terms in decreasing bias.
     """
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.sensors import SensorsConfig
-    from antenna_drake.control.simulate import simulate_closed_loop
-    from antenna_drake.control.trajectory import get_maneuver
 
     man = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     duration = float(man.move_duration_s) + float(hold_s)

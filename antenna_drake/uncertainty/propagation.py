@@ -35,9 +35,10 @@ import math
 import numpy as np
 
 from antenna_drake.parameters import PARAMETERS
+from antenna_drake.progress import Progress
 from antenna_drake.uncertainty.engine import evaluate_rows
 from antenna_drake.uncertainty.inputs import Block, InputModel, StudyParameter
-from antenna_drake.uncertainty.metrics import StudyMetric
+from antenna_drake.uncertainty.metrics import ModalCase, ModalCasesMetric, StudyMetric
 
 METHODS = ("linearized", "montecarlo", "both")
 Z95 = 1.959963984540054  # two-sided 95 % of the standard normal
@@ -289,8 +290,6 @@ def _corrected_refit(scenario, inputs: InputModel, dev, cal, workers, scheduler,
     sweep engine) and :meth:`CalibrationBlock.refit_step` moves it to the fit of
     that geometry, before the draw's own calibration deviation is added back.
     """
-    from antenna_drake.uncertainty.metrics import ModalCase, ModalCasesMetric
-
     c = inputs.calibration
     cov = c.covariance  # type: ignore[union-attr]
     idx = np.asarray(cov.mode_indices or range(len(cov.target_hz)), int)  # type: ignore[union-attr]
@@ -315,8 +314,6 @@ def propagate(scenario, study: Study, inputs: InputModel, *, method: str = "both
     ``progress``: a bar of the evaluations on stderr (None: on a terminal only; see :mod:`antenna_drake.progress`).
     """
     import time
-
-    from antenna_drake.progress import Progress
 
     if method not in METHODS:
         raise ValueError(f"method = {method!r}: allowed values are {', '.join(METHODS)}")

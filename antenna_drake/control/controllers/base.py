@@ -44,6 +44,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from antenna_drake import kinematics as kin
+from antenna_drake.analysis.modal import home_frequencies_hz
 
 REFERENCE_PORTS = {"desired_pose": 6, "desired_twist": 6, "desired_acceleration": 6}
 SENSOR_PORTS = {"encoder_leg_lengths": 6, "load_cell_forces": 6, "imu_attitude": 2, "imu_angular_velocity": 3}
@@ -103,8 +104,6 @@ class ControllerContext:
 def make_context(scenario, model, control_period_s: float, series_elastic: bool,
                  initial_pose=None, sensors=None, maneuver=None) -> ControllerContext:
     """A :class:`ControllerContext` for ``scenario`` (its lowest locked-actuator mode computed here)."""
-    from antenna_drake.analysis.modal import home_frequencies_hz
-
     g = scenario.geometry()
     a = scenario.actuator
     f1 = float(home_frequencies_hz(scenario)[0])

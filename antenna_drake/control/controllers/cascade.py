@@ -43,6 +43,7 @@ from antenna_drake.control.estimation import (
     leg_acceleration,
     leg_reference_batch,
 )
+from antenna_drake.control.trajectory import evaluate_maneuver
 from antenna_drake.rotations import pose_error_one
 
 #: Integral force feedback is used when the first locked-actuator mode is at most this fraction of the control rate.
@@ -122,8 +123,6 @@ class CascadeController(SampledController):
 
     def _tabulate(self) -> None:
         """The reference on the control grid of the known maneuver (vectorised; one lookup per update)."""
-        from antenna_drake.control.trajectory import evaluate_maneuver
-
         man = self.ctx.maneuver
         self._table = None
         if man is None:
