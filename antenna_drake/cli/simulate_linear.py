@@ -28,10 +28,10 @@ def check_linear_options(args, cfg, scenario) -> None:
 
 def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
     """Run and write the linear mode of a resolved run (``cfg``, ``scenario``, ``maneuver``)."""
-    from antenna_drake.control.simulate import scaled_model_scenario
+    from antenna_drake.control.simulate import pointing_summary, scaled_model_scenario
     from antenna_drake.io import atomic_write_bytes, atomic_write_json, staged_output_dir
     from antenna_drake.loop_analysis.linear_sim import simulate_linear
-    from antenna_drake.pointing import boresight_errors_rad, boresight_summary
+    from antenna_drake.pointing import boresight_errors_rad
     from antenna_drake.rotations import pose_error, rpy_equivalent_error, rpy_to_rotation
 
     check_linear_options(args, cfg, scenario)
@@ -39,7 +39,8 @@ def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
     res = simulate_linear(scenario, maneuver, cfg, controller_scenario=ctrl_scenario)
     lg = res.logs
     R_d, R = rpy_to_rotation(lg["desired_pose"][:, 3:]), rpy_to_rotation(lg["platform_pose"][:, 3:])
-    bore = boresight_summary(lg["time_s"], R_d, R)
+    axis = scenario.antenna.axis_P
+    bore = pointing_summary(lg, scenario.antenna)  # about the scenario's dish axis, with its requirement
     e = pose_error(lg["desired_pose"], lg["platform_pose"])
     rpy = np.degrees(np.abs(rpy_equivalent_error(lg["desired_pose"], e)))
     s = res.summary
@@ -56,7 +57,7 @@ def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
     out = Path(args.out)
     with staged_output_dir(out, args.force, command="simulate") as stage:
         buf = io.BytesIO()
-        np.savez(buf, **lg, boresight_error_deg=np.degrees(boresight_errors_rad(R_d, R)[0]))
+        np.savez(buf, **lg, boresight_error_deg=np.degrees(boresight_errors_rad(R_d, R, axis)[0]))
         atomic_write_bytes(stage.path / "linear_logs.npz", buf.getvalue())
         atomic_write_json(stage.path / "summary.json", data)
     dest = Path(stage.target).absolute()
@@ -64,7 +65,8 @@ def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
     data["files"] = {"npz": str(dest / "linear_logs.npz"), "summary": str(dest / "summary.json")}
     text = "\n".join([
         f"scenario {scenario.name}, maneuver {maneuver.name}: linear model ({s['nodes']} nodes, {s['states']} states)",
-        f"max boresight error  {bore['max_boresight_error_deg']:.4g} deg (rms {bore['rms_boresight_error_deg']:.3g})",
+        f"max boresight error  {bore['max_boresight_error_deg']:.4g} deg (rms {bore['rms_boresight_error_deg']:.3g}; "
+        f"requirement {bore['pointing_requirement_deg']:.4g} deg: {'met' if bore['meets_requirement'] else 'NOT met'})",
         f"max actuator force   {s['max_actuator_force_n']:.6g} N, max actuator speed "
         f"{s['max_actuator_speed_m_s']:.4g} m/s",
         f"wall time            {s['wall_time_s']:.3g} s for {s['simulated_time_s']:.3g} s (model {s['model_build_s']:.3g} s; "
