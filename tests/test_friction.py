@@ -7,11 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from antenna_drake.config.scenario import ActuatorParams
+from antenna_drake.config.scenario import ActuatorParams, load_scenario
 from antenna_drake.config.validation import ScenarioError
 from antenna_drake.control.actuators import lugre_small_signal, lugre_steady_force_n, lugre_system
 from antenna_drake.control.limit_cycle import detect_limit_cycle
-from antenna_drake.scenario import load_scenario
 
 LUGRE = ActuatorParams(friction_model="lugre")
 

@@ -20,6 +20,7 @@ import scipy.linalg
 from antenna_drake.analysis import equilibrium as eqm
 from antenna_drake.analysis.modal import ModalAnalyser
 from antenna_drake.analysis.reduced import reduced_model
+from antenna_drake.config.scenario import load_scenario, shipped_scenarios
 from antenna_drake.control.diagram import (
     CLOSURE_MODE_TOLERANCE,
     closure_frequency_error,
@@ -27,7 +28,6 @@ from antenna_drake.control.diagram import (
     with_structural_damping,
 )
 from antenna_drake.plant import build_plant
-from antenna_drake.scenario import load_scenario, shipped_scenarios
 
 ZETA = 0.02  # the closed loop's structural damping ratio (SimulationConfig.structural_damping_ratio)
 

@@ -41,8 +41,8 @@ def sizing_rows(results) -> list[list]:
 def study_sizing(opt) -> Section:
     """Actuator sizing (closed form) for the readings of the paper's 10 t (module docstring)."""
     from antenna_drake import sizing
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.plots.sizing import plot_sizing
-    from antenna_drake.scenario import load_scenario
 
     samples = 401 if opt.short else 2001
     results = []
