@@ -127,13 +127,6 @@ def _add_torque_speed_envelope(builder, ap, command, systems: dict):
 FRICTION_MODELS = ("smoothed_coulomb", "lugre")
 
 
-def drive_force_limit_n(scenario, speed_m_s) -> np.ndarray:
-    """The drive's force limit (N) in the direction of motion at nut speeds ``|speed_m_s|``: ``F_max(|v|)`` of
-    :func:`antenna_drake.drive_envelope.drive_envelope` (the constant ``legs.force_limit_n`` for the force_limit
-    envelope). For sizing: against the motion the drive has its full peak force."""
-    return drive_envelope(scenario.actuator, float(scenario.legs.force_limit_n), np.abs(np.asarray(speed_m_s, float)))[1]
-
-
 def lugre_small_signal(actuator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, B, C, D) per drive, 6 at once: the LuGre friction linearised at rest (z = 0, v = 0).
 
