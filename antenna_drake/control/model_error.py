@@ -97,7 +97,7 @@ def controller_scenario(scenario, error: ModelErrorConfig | None, model_scale: f
     s = rp(s, legs=rp(s.legs, stiffness_n_per_m=s.legs.stiffness_n_per_m * (1.0 + float(error.leg_stiffness))),
            actuator=rp(a, rotor_inertia_kg_m2=a.rotor_inertia_kg_m2 * (1.0 + float(error.reflected_mass)),
                        viscous_friction_n_s_per_m=a.viscous_friction_n_s_per_m * f,
-                       coulomb_friction_n=a.coulomb_friction_n * f))
+                       coulomb_friction_n=a.coulomb_friction_n * f, stiction_friction_n=a.stiction_friction_n * f))
     dA, dB = joint_offsets(error)
     if np.any(dA) or np.any(dB):
         g = scenario.geometry()

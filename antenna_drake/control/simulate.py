@@ -130,7 +130,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     ----------
     scenario : the simulated mechanism (a Scenario).
     maneuver : a :class:`Maneuver` or a shipped maneuver name.
-    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health.
+    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health,
+        and ``model_error`` (applied over ``controller_scenario`` unless ``controller_model`` is given; its sensor
+        terms always apply to the readings).
     controller_model : the controller's model (``ClosedFormModel``); default that of ``controller_scenario``.
     controller_scenario : the mechanism the controller is designed for (default ``scenario``;
         ``scaled_model_scenario(scenario, 1.2)`` for a 20 % heavy model).
