@@ -167,3 +167,30 @@ def test_study_parameters_are_the_model_error_terms():
     assert set(TERMS) <= {f.name for f in dataclasses.fields(ModelErrorConfig)}
     me = model_error_from_values({"model_error_leg_stiffness": -0.05, "swing_period_s": 3.0})
     assert me == ModelErrorConfig(leg_stiffness=-0.05)
+
+
+@pytest.mark.slow
+def test_control_study_propagates_a_model_error_range_to_the_boresight_error(cal):
+    """Linearised propagation of one model-error range (uniform 0-50 um joint positions) to the boresight error:
+    the band's standard deviation equals |dy/dx| sigma from two direct runs at mean +- h, and the term is ranked."""
+    import math
+
+    from antenna_drake.config.uncertainty import UncertainQuantity, UncertaintyConfig
+    from antenna_drake.paper.predictions import control_study, predict
+    from antenna_drake.uncertainty.metrics import closed_loop_metrics
+    from antenna_drake.uncertainty.propagation import FD_STEP_STD
+
+    q = UncertainQuantity(parameter="model_error_joint_position_m", distribution="uniform", lower=0.0, upper=5e-5,
+                          source="test: 0-50 um")
+    cfg = UncertaintyConfig(description="test", quantities=[q], calibration_covariance="none")
+    st = control_study(controller_scenario=cal, duration_s=0.3)
+    p = predict(st, "paper_calibrated", uncertainty=cfg, method="linearized")
+    d = p.to_dict()
+    e = next(x for x in d["entries"] if x["name"] == "control.max_boresight_error_deg")
+    sigma = 5e-5 / math.sqrt(12.0)
+    h = FD_STEP_STD * sigma
+    y = [closed_loop_metrics(cal, "paper", 0.3, cal, model_error=ModelErrorConfig(joint_position_m=2.5e-5 + s * h))
+         ["max_boresight_error_deg"] for s in (1.0, -1.0)]
+    assert e["std"] == pytest.approx(abs(y[0] - y[1]) / (2 * h) * sigma, rel=1e-6)
+    assert e["std"] > 0 and e["p97_5"] > e["p2_5"]
+    assert d["ranking"][0]["parameter"] == "model_error_joint_position_m"

@@ -107,6 +107,8 @@ def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int 
             val = tuple(float(x) for x in study_rows[i])
             local[i] = table.setdefault(key, val) != val
         m = metric.with_study_table(keys, table)
+    if not reg:  # only study parameters vary (e.g. the controller's model error): nothing for the sweep engine
+        local[:] = True
     out = RowResults({c: np.full(rows.shape[0], np.nan) for c in metric.columns},
                      np.array(["ok"] * rows.shape[0], dtype=object), np.array([""] * rows.shape[0], dtype=object),
                      "sweep" if not local.all() else "in-process")
