@@ -41,6 +41,7 @@ COMMAND_MODULES = [
     "modal",
     "frf",
     "size",
+    "track",
 ]
 
 
