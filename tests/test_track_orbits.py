@@ -154,7 +154,7 @@ def test_pedestal_azimuth_rate_peaks_at_the_culmination_closed_form():
 
 
 def _geometry():
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     return load_scenario("paper_calibrated").geometry()
 
