@@ -76,3 +76,15 @@ def test_a_metric_declaring_a_bad_limit_is_refused():
 
     with pytest.raises(SweepSpecError, match="numeric scenario field"):
         register_metric("bad_limit", Bad)
+
+
+def test_sweep_force_limit_is_the_drives_peak_force():
+    """With a torque-speed drive whose peak torque gives less than legs.force_limit_n, the sweep judges the static
+    force against n T_pk."""
+    from antenna_drake.sweep import evaluate_samples
+
+    s = load_scenario("paper_10t", ["actuator.drive_envelope=torque_speed", "actuator.motor_peak_torque_n_m=62"])
+    peak = 62.0 * s.actuator.transmission_rad_per_m  # 19.5 kN, the static force alone is 19 kN
+    c = evaluate_samples(s, ["roll_deg"], [[-10.0], [0.0], [10.0]], metrics=["static_forces"])
+    np.testing.assert_array_equal(c["within_limits"], (c["static_force_max_abs_n"] <= peak).astype(float))
+    assert 0 < np.sum(c["within_limits"] == 0.0) < 3

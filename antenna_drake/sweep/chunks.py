@@ -76,6 +76,12 @@ def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]
 
 
 def _field(scenario: Scenario, path: str) -> float:
+    """A scenario's numeric field by dotted path; ``legs.force_limit_n`` as the drive's peak force (at most the
+    leg's limit: the torque-speed envelope's ``n T_pk`` where ``actuator.drive_envelope`` is ``torque_speed``)."""
+    if path == "legs.force_limit_n":
+        from antenna_drake.drive_envelope import peak_force_n
+
+        return float(peak_force_n(scenario.actuator, scenario.legs.force_limit_n))
     obj: object = scenario
     for part in path.split("."):
         obj = getattr(obj, part)
