@@ -18,7 +18,6 @@ from antenna_drake.cli.common import (
 )
 from antenna_drake.parameters import help_table
 from antenna_drake.progress import add_progress_arguments, progress_enabled
-from antenna_drake.sweep import METRICS
 from antenna_drake.sweep.dask_client import quiet_distributed
 
 NAME = "sweep"
@@ -70,7 +69,7 @@ def _epilog() -> str:
         line = (cls.__doc__ or "").strip().splitlines()[0]
         return re.sub(r":\w+:`~?([^`]+)`", r"\1", line)
 
-    metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in METRICS.items())
+    metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in sw.METRICS.items())  # as registered now (plug-ins too)
     limits = textwrap.fill(
         "within_limits (the column after reason): 1 where an ok sample keeps every limit its metrics check (leg "
         "lengths, the static and dynamic force maxima and the closed loop's force against the drive's peak force, its "
@@ -95,7 +94,7 @@ def add_arguments(parser):
                         help="number of random draws (with --random)")
     parser.add_argument("--seed", type=_seed, default=0, help="seed of the random draws (default 0)")
     parser.add_argument("--metrics", default=None, metavar="LIST",
-                        help=f"comma-separated metrics (available: {', '.join(METRICS)}; kinematics is always "
+                        help=f"comma-separated metrics (available: {', '.join(sw.METRICS)}; kinematics is always "
                              "included; default: all but tracking, which runs one closed-loop simulation per scenario)")
     parser.add_argument("--out", required=True, metavar="FILE.csv",
                         help="result file (CSV); with --force only a sweep result antenna-drake wrote is replaced")
