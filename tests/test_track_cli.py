@@ -101,7 +101,7 @@ def test_tilting_the_base_towards_the_pass_makes_it_trackable(capsys, tmp_path):
 
 
 def test_frequency_sets_the_requirement_from_the_beamwidth(capsys, tmp_path):
-    code, out, _ = _run(capsys, *HIGH_PASS, "--frequency-ghz", "12", "--dish-diameter-m", "1.8",
+    code, out, _ = _run(capsys, *HIGH_PASS, "--frequency-ghz", "12", "--set", "antenna.dish_diameter_m=1.8",
                         "--duration-s", "20", "--out", str(tmp_path / "o"), "--json")
     d = json.loads(out)
     bw = 70.0 * 299_792_458.0 / 12e9 / 1.8

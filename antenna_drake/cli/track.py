@@ -38,11 +38,9 @@ def add_arguments(parser):
                         metavar="D", help="tilt of the base from the local vertical, deg, [0, 90) (default 0)")
     parser.add_argument("--base-tilt-azimuth-deg", type=finite_float("--base-tilt-azimuth-deg", -360.0, 360.0),
                         default=0.0, metavar="A", help="azimuth the base is tilted towards, deg from north through east")
-    parser.add_argument("--frequency-ghz", type=finite_float("--frequency-ghz", 0.0, 1000.0, lo_open=True), default=None,
-                        metavar="F", help="link frequency, GHz, (0, 1000]: the requirement is 0.1 of the 70 lambda/D "
-                                          "beamwidth (without it the paper's 0.05 deg)")
-    parser.add_argument("--dish-diameter-m", type=finite_float("--dish-diameter-m", 0.0, 100.0, lo_open=True),
-                        default=1.8, metavar="D", help="reflector diameter for the beamwidth, m (default 1.8)")
+    from antenna_drake.cli.pointing_args import add_frequency_argument
+
+    add_frequency_argument(parser)
     parser.add_argument("--wind-speed-m-s", type=finite_float("--wind-speed-m-s", 0.0, 60.0), default=10.0,
                         metavar="V", help="mean wind speed, m/s, [0, 60] (default 10, with seeded gusts)")
     parser.add_argument("--model", choices=["full", "linear"], default="full",
@@ -92,14 +90,25 @@ def _inputs(args):
                          f"{age.age_days:.1f} days from --start, beyond the limit of {age.limit_days:g} days for a "
                          f"{tle.regime.replace('_', '-')} orbit; use a newer element set")
     scenario = load_scenario_arg(args)
-    return tle, site, t0, age, scenario
+    import numpy as np
+
+    if not np.allclose(scenario.antenna.axis_P, [0.0, 0.0, 1.0]):
+        raise UsageError(f"antenna.boresight_axis = {list(scenario.antenna.axis_P)}: track points the platform z axis "
+                         "at the satellite; use the default boresight axis [0, 0, 1]")
+    from antenna_drake.config.antenna import pointing_requirement
+
+    try:
+        requirement = pointing_requirement(scenario.antenna, args.frequency_ghz)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    return tle, site, t0, age, scenario, requirement
 
 
 def run(args) -> CommandResult:
     from antenna_drake.io import check_output_dir
 
     check_output_dir(args.out, args.force)
-    tle, site, t0, age, scenario = _inputs(args)
+    tle, site, t0, age, scenario, requirement = _inputs(args)
     warnings = []
     if age.status == "old":
         warnings.append(f"the element set of {tle.name} is {age.age_days:.1f} days from --start (more than "
@@ -123,14 +132,18 @@ def run(args) -> CommandResult:
     tracks = [pass_track(tle, site, p, geometry, setup) for p in passes]
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.config.wind import WindConfig
+    from antenna_drake.progress import SimulatedTimeProgress, progress_enabled
 
     config = SimulationConfig(wind=WindConfig(mean_speed_m_s=args.wind_speed_m_s))
     for k, tr in enumerate(tracks):
         if tr.interval is not None:
             path = path_of(tr, setup, f"{tle.name} pass {k + 1}")
             config.duration_s = path.move_duration_s
-            tr.flown = fly(scenario, path, config, args.model)
-    data = _summary(args, tle, site, t0, age, tracks, warnings)
+            bar = SimulatedTimeProgress(path.move_duration_s, f"track: pass {k + 1}", enabled=progress_enabled(args))
+            tr.flown = fly(scenario, path, config, args.model, progress=bar.update_time if bar.enabled else None)
+            if bar.enabled:
+                bar.close()
+    data = _summary(args, tle, site, t0, age, tracks, warnings, requirement)
     from antenna_drake.io import staged_output_dir
 
     out = Path(args.out).absolute()
@@ -140,16 +153,12 @@ def run(args) -> CommandResult:
     return CommandResult(data, _text(data), 0)
 
 
-def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
+def _summary(args, tle, site, t0, age, tracks, warnings, requirement) -> dict:
     import numpy as np
 
-    from antenna_drake.pointing import PAPER_POINTING_REQUIREMENT_DEG, half_power_beamwidth_deg
-
-    if args.frequency_ghz is not None:
-        bw = half_power_beamwidth_deg(args.frequency_ghz * 1e9, args.dish_diameter_m)
-        req, basis = 0.1 * bw, "0.1 of the 70 lambda/D half-power beamwidth"
-    else:
-        bw, req, basis = None, PAPER_POINTING_REQUIREMENT_DEG, "the paper's 0.05 deg (no --frequency-ghz)"
+    bw, req = requirement["beamwidth_deg"], requirement["pointing_requirement_deg"]
+    basis = (f"{requirement['beamwidth_fraction']:g} of the half-power beamwidth ({requirement['beamwidth_formula']}, "
+             f"D = {requirement['dish_diameter_m']:g} m)" if bw is not None else "the paper's 0.05 deg (no frequency given)")
     flown = [tr.flown for tr in tracks if tr.flown is not None]
     peak = max((float(np.max(np.abs(tr.attitude.pedestal_azimuth_rate_deg_s))) for tr in tracks), default=None)
     err = max((f["max_boresight_error_deg"] for f in flown), default=None)
@@ -163,7 +172,8 @@ def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
         "model": args.model, "wind_speed_m_s": args.wind_speed_m_s,
         "passes": [tr.record() for tr in tracks],
         "any_pass_trackable": bool(flown),
-        "frequency_ghz": args.frequency_ghz, "beamwidth_deg": bw, "pointing_requirement_deg": req,
+        "frequency_ghz": requirement["frequency_ghz"], "dish_diameter_m": requirement["dish_diameter_m"],
+        "beamwidth_deg": bw, "pointing_requirement_deg": req, "requirement_source": requirement["requirement_source"],
         "pointing_requirement_basis": basis,
         "max_boresight_error_deg": err,
         "max_leg_speed_m_s": max((f["max_leg_speed_m_s"] for f in flown), default=None),
