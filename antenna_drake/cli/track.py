@@ -149,7 +149,7 @@ def run(args) -> CommandResult:
     out = Path(args.out).absolute()
     data["output_dir"] = str(out)
     with staged_output_dir(Path(args.out), args.force, command="track") as stage:
-        _write(stage.path, data, tracks, out)
+        _write(stage.path, data, tracks, out, scenario)
     return CommandResult(data, _text(data), 0)
 
 
@@ -188,10 +188,20 @@ def _summary(args, tle, site, t0, age, tracks, warnings, requirement) -> dict:
     return data
 
 
-def _write(folder: Path, data: dict, tracks, out: Path) -> None:
+def _write(folder: Path, data: dict, tracks, out: Path, scenario) -> None:
     import numpy as np
 
+    from antenna_drake.metadata import run_metadata
+
     files = {"summary": "track.json"}
+    first = next((tr for tr in tracks if tr.flown is not None), None)
+    if first is not None:  # the first flown pass as a run folder: antenna-drake size --run-dir reads it
+        np.savez(folder / "closed_loop.npz", **first.flown["logs"], complete=np.bool_(True))
+        meta = run_metadata(scenario, extra={"command": "track", "model": data["model"],
+                                             "flown_pass": tracks.index(first) + 1})
+        (folder / "metadata.json").write_text(json.dumps(_jsonable(meta), indent=2) + "\n")
+        (folder / "summary.json").write_text(json.dumps({"complete": True, "command": "track"}) + "\n")
+        files.update({"npz": "closed_loop.npz", "metadata": "metadata.json"})
     for k, tr in enumerate(tracks, 1):
         a = tr.attitude
         cols = np.column_stack([tr.t_s, a.pedestal_azimuth_deg, a.pedestal_elevation_deg,

@@ -61,7 +61,7 @@ class PassTrack:
                         "trackable_fraction": float((self.t_s[i1] - self.t_s[i0]) / max(p.duration_s, 1e-9)),
                         "hexapod_peak_leg_speed_m_s": float(np.nanmax(np.abs(self.hexapod_leg_speed_m_s)))})
         if self.flown is not None:
-            rec["flown"] = {k: v for k, v in self.flown.items() if not isinstance(v, np.ndarray)}
+            rec["flown"] = {k: v for k, v in self.flown.items() if not isinstance(v, (np.ndarray, dict))}
         return rec
 
 
@@ -125,11 +125,20 @@ def fly(scenario, path: PathManeuver, config, model: str = "full", progress=None
         logs, summary = res.logs, res.summary
     fig = flown_figures(logs["time_s"], logs["desired_pose"], logs["platform_pose"], logs["actuator_forces_n"],
                         logs["actuator_speed_m_s"])
+    if "leg_lengths_m" not in logs:  # the linear mode: rigid legs at the true pose (spring deflection left out)
+        from antenna_drake import kinematics as kin
+
+        logs["leg_lengths_m"] = kin.leg_lengths(scenario.geometry(), logs["platform_pose"])
     fig.update({"model": model, "simulated_time_s": float(summary["simulated_time_s"]),
                 "wall_time_s": float(summary["wall_time_s"]), "real_time_factor": float(summary["real_time_factor"]),
                 "time_s": logs["time_s"], "actuator_forces_n": logs["actuator_forces_n"],
-                "actuator_speed_m_s": logs["actuator_speed_m_s"], "saturated": bool(summary.get("saturated", False))})
+                "actuator_speed_m_s": logs["actuator_speed_m_s"], "saturated": bool(summary.get("saturated", False)),
+                "logs": {k: logs[k] for k in SIZING_LOGS}})
     return fig
+
+
+#: The logs of a flown pass written as ``closed_loop.npz`` (what ``antenna-drake size --run-dir`` reads).
+SIZING_LOGS = ("time_s", "desired_pose", "platform_pose", "actuator_forces_n", "actuator_speed_m_s", "leg_lengths_m")
 
 
 def track_start_end(t0_utc: dt.datetime, track: PassTrack) -> tuple[str, str]:
