@@ -6,8 +6,9 @@ Options: ``--pass-s S`` (the long pass's length, default 600), ``--skip-long``.
 Accuracy (``paper_calibrated``, cascade controller), each case run by both models from the same seeds:
 
 * ``paper, wind 20``: the paper maneuver with 20 m/s wind; sensors without noise, actuators without Coulomb
-  friction (what the linear model contains);
-* ``paper, defaults``: the same with sensor noise and Coulomb friction on (what it leaves out);
+  friction;
+* ``paper, defaults``: the same with sensor noise and Coulomb friction on (the linear mode draws its own
+  noise realisation, so only the maxima compare; friction enters it split at the commanded nut speed);
 * ``ISS pass 5 s``: the first 5 s of the tracked part of a high ISS pass (the shipped sample, Tokyo,
   2023-09-05T20:40Z), 10 m/s wind, then with the defaults.
 

@@ -65,10 +65,11 @@ def test_numpy_layers_load_no_drake_systems():
 # Each package and the packages it must never import (directly or inside a function): the layer diagram of the
 # README from the bottom up. A lower layer importing an upper one would be a cycle in the making.
 FORBIDDEN_IMPORTS = {
-    "config": ("analysis", "control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "analysis": ("control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "control": ("loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli"),
-    "loop_analysis": ("uncertainty", "paper", "plots", "cli"),
+    "config": ("analysis", "control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli", "orbits"),
+    "analysis": ("control", "loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli", "orbits"),
+    "control": ("loop_analysis", "sweep", "uncertainty", "paper", "plots", "cli", "orbits"),
+    "loop_analysis": ("uncertainty", "paper", "plots", "cli", "orbits"),
+    "orbits": ("sweep", "uncertainty", "paper", "plots", "cli"),
     "sweep": ("paper", "plots", "cli"),
     "uncertainty": ("paper", "plots", "cli"),
     "paper": ("cli",),

@@ -16,9 +16,9 @@ from antenna_drake.scenario import load_scenario
 SCENARIO = "paper_calibrated"
 
 
-def _config(**kw):
-    """Sensors without noise and actuators without Coulomb friction: what the linear model contains."""
-    return SimulationConfig(sensors=dataclasses.replace(SensorsConfig(), noise=False), coulomb_friction=False, **kw)
+def _config(friction: bool = True, **kw):
+    """Sensors without noise (the two models would draw different realisations), friction on or off."""
+    return SimulationConfig(sensors=dataclasses.replace(SensorsConfig(), noise=False), coulomb_friction=friction, **kw)
 
 
 def test_nodes_are_at_most_the_spacing_apart_and_span_the_path():
@@ -56,8 +56,9 @@ def _compare(maneuver, cfg):
 
 
 @pytest.mark.slow
-def test_linear_mode_matches_the_simulation_on_the_paper_maneuver_with_wind():
-    c, lin = _compare(get_maneuver("paper"), _config(wind=WindConfig(mean_speed_m_s=20.0)))
+@pytest.mark.parametrize("friction", [True, False])
+def test_linear_mode_matches_the_simulation_on_the_paper_maneuver_with_wind(friction):
+    c, lin = _compare(get_maneuver("paper"), _config(friction, wind=WindConfig(mean_speed_m_s=20.0)))
     assert c["max_boresight_full_deg"] > 1e-3
     assert c["departure_fraction"] < 0.05, c
     assert c["max_force_linear_n"] == pytest.approx(c["max_force_full_n"], rel=0.02)
@@ -88,6 +89,6 @@ def test_simulate_model_linear_writes_its_summary_and_refuses_meshcat(tmp_path, 
                  "--wind-speed-m-s", "15", "--out", str(tmp_path / "o"), "--json"])
     d = json.loads(capsys.readouterr().out)
     assert code == 0 and d["model"] == "linear" and d["max_boresight_error_deg"] > 0
-    assert "Coulomb friction" in d["left_out"] and (tmp_path / "o" / "linear_logs.npz").exists()
+    assert any("friction" in x for x in d["left_out"]) and (tmp_path / "o" / "linear_logs.npz").exists()
     code = main(["simulate", "--model", "linear", "--meshcat", "--maneuver", "hold", "--out", str(tmp_path / "m")])
     assert code == 2 and "--meshcat" in capsys.readouterr().err and not (tmp_path / "m").exists()

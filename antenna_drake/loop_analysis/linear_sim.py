@@ -16,8 +16,13 @@ the nodes. With ``chi = xi - xi_0(p_k)`` the deviation from the moving operating
 ``r`` the reference the controller reads (desired pose, twist, acceleration; ``r_0 = [X(p), 0, 0]``), ``w``
 the wind wrench of the run's wind model on the desired path (the same seeded gusts as the simulation),
 ``n`` the sensors' errors (noise and quantisation as white noise of the same standard deviation, seeded;
-a different realisation from the simulation's), ``c`` what the controller's update leaves of its rest state
-in one period (zero for an exact fixed point). The run starts from the simulation's initial state (at rest
+a different realisation from the simulation's). The reference does not enter through a linearization:
+the controller's own update is evaluated at the operating point with the run's reference (its
+feed-forward is far from linear: it compensates Coulomb friction with ``F_c sat(v / v_s)``). The actuators'
+smoothed Coulomb friction ``-F_c sat(v / v_s)`` is split by the commanded nut speed ``v_ref``: a leg
+faster than ``v_s`` slides (``-F_c sgn(v_ref)``, a known input), a slower one sits on the ramp (the damper
+``-F_c / v_s`` on its nut speed, a state feedback applied in the recursion); both act at the nuts, as in
+the simulation. The run starts from the simulation's initial state (at rest
 at the path's first pose, the controller initialised with the reference at t = 0).
 
 Left out (the nonlinear terms)
@@ -25,8 +30,9 @@ Left out (the nonlinear terms)
 * velocity products: Coriolis and centrifugal forces, the rate of change of the leg directions
   (quadratic in the slew rate);
 * the variation of the loop between nodes beyond the linear interpolation of its matrices;
-* Coulomb friction of the actuators (in the simulation it holds the legs in their stiction band at start),
-  force saturation, the speed limit, the health checks;
+* friction where the actual nut speed is on the other side of ``v_s`` than the commanded one (at the
+  start from rest while the reference already moves), the LuGre model's bristle dynamics (the smoothed
+  law is used for both models), force saturation, the speed limit, the health checks;
 * the wind's dependence on the actual (rather than the desired) attitude; quantisation as a deterministic
   staircase.
 
@@ -53,7 +59,9 @@ MIN_NODE_INTERVALS = 3
 CHUNK_STEPS = 20_000
 #: What the linear mode leaves out (reported with its results).
 LEFT_OUT = ("Coriolis and centrifugal terms (quadratic in the rates)", "loop variation between nodes beyond "
-            "linear interpolation", "Coulomb friction", "force saturation and the speed limit", "health checks",
+            "linear interpolation", "friction where the actual nut speed is on the other side of v_s than the "
+            "commanded one",
+            "force saturation and the speed limit", "health checks",
             "wind on the actual rather than the desired attitude", "quantisation other than as white noise")
 
 
@@ -140,6 +148,7 @@ class LinearPathModel:
             cl.controller._table = None
         self.closed_loop = cl
         ctx = cl.diagram.CreateDefaultContext()
+        self._loops, self._nut_inputs = [], []
         nodes = []
         for i, X in enumerate(self.nodes.poses):
             nodes.append(self._node(cl, ctx, X, start=(i == 0)))
@@ -148,7 +157,8 @@ class LinearPathModel:
         self.n_p, self.n_z, self.n_c = loop0.sizes
         self.A = np.stack([nd.A for nd in nodes])
         self.B_w = np.stack([nd.B_w for nd in nodes])
-        self.Gu = np.stack([lp.Gu for lp in self._loops])[:, :, :]
+        self.Gu = np.stack([lp.Gu for lp in self._loops])
+        self.G_nut = np.stack(self._nut_inputs)  # (M, n_p, 6): a force at the nuts, held over a period
         self.xi0 = np.stack([nd.xi0 for nd in nodes])
         self.chi_start = np.zeros(self.A.shape[1])
         ic = slice(self.n_p + self.n_z, None)
@@ -164,6 +174,7 @@ class LinearPathModel:
                       "nodes": int(self.nodes.p.size), "states": int(self.A.shape[1])}
 
     _loops: list
+    _nut_inputs: list
 
     def _node(self, cl, ctx, X, start: bool) -> _Node:
         from antenna_drake.control.diagram import SENSOR_PORTS
@@ -179,13 +190,17 @@ class LinearPathModel:
         A_c, Bc, _ = ctrl.linearize(xc0, u_rest)
         Ap, Bu, Bw, Cy, Cp = _plant_linearization(cl, ctx)
         T = float(ctrl.period_s)
-        Phi, G = _zoh(Ap, np.hstack([Bu, Bw]), T)
+        # a force applied directly at the nuts (the drives' output, as friction is): where the drive state enters
+        n_d = kin.NUM_LEGS
+        B_nut = np.zeros((Ap.shape[0], n_d))
+        B_nut[:-n_d] = 1e-3 * Ap[:-n_d, -n_d:]
+        Phi, G = _zoh(Ap, np.hstack([Bu, Bw, B_nut]), T)
+        self._nut_inputs.append(G[:, 12:])
+        G = G[:, :12]
         L = int(cl.sensors.config.encoders.latency_samples)
         zeros = np.zeros((xc0.size, 6))
         By = np.hstack([Bc.get("encoder_leg_lengths", zeros), Bc.get("load_cell_forces", zeros)])
         loop = DiscreteLoop(T, Phi, G[:, :6], G[:, 6:], Cy, Cp, A_c, By, L, np.asarray(X, float))
-        if start:
-            self._loops = []
         self._loops.append(loop)
         A, B_w, _, _, _ = loop.matrices()
         n_p, n_z, n_c = loop.sizes
@@ -301,6 +316,11 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
                                            "commanded_forces_n", "actuator_speed_m_s")}
     ic = slice(m.n_p + m.n_z, n)
     dGu = m.Gu[nxt] - m.Gu
+    dGn = m.G_nut[nxt] - m.G_nut
+    i_speed, n_p = m.i_speed, m.n_p
+    geometry = scenario.geometry()
+    fc = float(scenario.actuator.coulomb_friction_n) if config.coulomb_friction else 0.0
+    vs = float(scenario.actuator.coulomb_smoothing_speed_m_s)
     t_ref, G_ref = _reference_response(m, maneuver, t, xi0_spline)
     x = m.chi_start.copy()
     for a in range(0, N, CHUNK_STEPS):
@@ -319,17 +339,30 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
         f[:, :m.n_p] += _interp_apply(m.Gu, dGu, seg, lam, G[:, :kin.NUM_LEGS] - 1e3 * xi0[:, m.i_drive])
         if config.wind is not None:
             f += _interp_apply(m.B_w, dBw, seg, lam, wind_wrench(config.wind, Xd, tk))
+        band = np.zeros((b - a, kin.NUM_LEGS))
+        sliding = np.zeros((b - a, kin.NUM_LEGS))
+        if fc > 0:  # Coulomb friction: sliding at the commanded nut speed, a damper F_c / v_s inside +-v_s
+            v_ref = kin.leg_rates(geometry, Xd, Vd).length_rates
+            slow = np.abs(v_ref) < vs
+            sliding = np.where(slow, 0.0, -fc * np.sign(v_ref))
+            f[:, :m.n_p] += _interp_apply(m.G_nut, dGn, seg, lam, sliding)
+            band = np.where(slow, -fc / vs, 0.0)
+        damped = band.any(axis=1)
         if np.any(noise_std > 0):
             f += (rng.standard_normal((b - a, noise_std.size)) * noise_std) @ m.B_n.T
         chi = np.empty((b - a, n))
         for k in range(b - a):  # the state recursion (sequential)
             chi[k] = x
             y = AA[seg[k]] @ x
-            x = y[:n] + lam[k] * y[n:] + f[k]
+            x_next = y[:n] + lam[k] * y[n:] + f[k]
+            if damped[k]:  # the friction damper of the legs slower than v_s, on their nut speed
+                x_next[:n_p] += m.G_nut[seg[k]] @ (band[k] * x[i_speed])
+            x = x_next
         absolute = xi0 + chi
         logs["desired_pose"][a:b] = Xd
         logs["platform_pose"][a:b] = absolute[:, m.i_pose]
-        logs["actuator_forces_n"][a:b] = 1e3 * absolute[:, m.i_drive]
+        # the force at the nuts, friction included (as the simulation logs it)
+        logs["actuator_forces_n"][a:b] = 1e3 * absolute[:, m.i_drive] + sliding + band * absolute[:, m.i_speed]
         logs["commanded_forces_n"][a:b] = absolute[:, m.i_command]
         logs["actuator_speed_m_s"][a:b] = absolute[:, m.i_speed]
         if progress is not None:
