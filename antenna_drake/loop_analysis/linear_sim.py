@@ -55,6 +55,8 @@ from antenna_drake import kinematics as kin
 NODE_SPACING_DEG = 2.0
 #: Fewest node intervals along a path that moves (a cubic spline of the operating point needs four nodes).
 MIN_NODE_INTERVALS = 3
+#: Largest change of the interpolation weight between two nodes over which one loop matrix is held.
+LAMBDA_HOLD = 0.01
 #: Steps per chunk of the recursion (inputs built per chunk).
 CHUNK_STEPS = 20_000
 #: What the linear mode leaves out (reported with its results).
@@ -244,7 +246,7 @@ def _interp_apply(M: np.ndarray, dM: np.ndarray, seg: np.ndarray, lam: np.ndarra
 #: (slow paths such as passes) evaluate it every :data:`REFERENCE_STRIDE` periods and interpolate linearly
 #: its difference from the operating point's controller state.
 REFERENCE_EVERY_STEP_MAX = 20_000
-REFERENCE_STRIDE = 50
+REFERENCE_STRIDE = 100
 
 
 def _reference_response(m, maneuver, t: np.ndarray, xi0_spline):
@@ -307,7 +309,6 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     last = nodes_p.size - 1
     nxt = np.minimum(np.arange(last + 1) + 1, last)
     dA, dBw = m.A[nxt] - m.A, m.B_w[nxt] - m.B_w
-    AA = np.concatenate([m.A, dA], axis=1)  # (M, 2n, n): one product per step gives both
     xi0_spline = CubicSpline(nodes_p, m.xi0, axis=0) if nodes_p.size > 1 else None
     n = m.A.shape[1]
     noise_std = sensor_error_std(config.sensors)
@@ -321,7 +322,9 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     geometry = scenario.geometry()
     fc = float(scenario.actuator.coulomb_friction_n) if config.coulomb_friction else 0.0
     vs = float(scenario.actuator.coulomb_smoothing_speed_m_s)
+    w_ref = time.perf_counter()
     t_ref, G_ref = _reference_response(m, maneuver, t, xi0_spline)
+    reference_s = time.perf_counter() - w_ref
     x = m.chi_start.copy()
     for a in range(0, N, CHUNK_STEPS):
         b = min(a + CHUNK_STEPS, N)
@@ -347,17 +350,23 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
             sliding = np.where(slow, 0.0, -fc * np.sign(v_ref))
             f[:, :m.n_p] += _interp_apply(m.G_nut, dGn, seg, lam, sliding)
             band = np.where(slow, -fc / vs, 0.0)
-        damped = band.any(axis=1)
         if np.any(noise_std > 0):
             f += (rng.standard_normal((b - a, noise_std.size)) * noise_std) @ m.B_n.T
         chi = np.empty((b - a, n))
-        for k in range(b - a):  # the state recursion (sequential)
-            chi[k] = x
-            y = AA[seg[k]] @ x
-            x_next = y[:n] + lam[k] * y[n:] + f[k]
-            if damped[k]:  # the friction damper of the legs slower than v_s, on their nut speed
-                x_next[:n_p] += m.G_nut[seg[k]] @ (band[k] * x[i_speed])
-            x = x_next
+        # Blocks of steps with one loop matrix: a new one where the segment or the friction pattern changes or
+        # the interpolation weight has moved by LAMBDA_HOLD (the matrix then differs from the exactly
+        # interpolated one by at most LAMBDA_HOLD of the difference between two neighbouring nodes).
+        key = np.c_[seg, np.floor(lam / LAMBDA_HOLD), band]
+        starts = np.r_[0, np.flatnonzero(np.any(key[1:] != key[:-1], axis=1)) + 1]
+        for k0, k1 in zip(starts, np.r_[starts[1:], b - a]):
+            j = seg[k0]
+            A_k = m.A[j] + lam[k0] * dA[j]
+            if band[k0].any():  # the friction damper of the legs slower than v_s, on their nut speed
+                A_k[:n_p, i_speed] += m.G_nut[j] * band[k0][None, :]
+            for k in range(k0, k1):  # the state recursion (sequential)
+                chi[k] = x
+                x = A_k @ x
+                x += f[k]
         absolute = xi0 + chi
         logs["desired_pose"][a:b] = Xd
         logs["platform_pose"][a:b] = absolute[:, m.i_pose]
@@ -371,6 +380,7 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     wall = time.perf_counter() - wall0
     forces = logs["actuator_forces_n"]
     summary = {"simulated_time_s": float(duration), "wall_time_s": wall, "model_build_s": build_s,
+               "reference_s": reference_s, "stepping_s": wall - build_s - reference_s,
                "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
                "max_actuator_force_n": float(np.max(np.abs(forces))),
                "max_actuator_speed_m_s": float(np.max(np.abs(logs["actuator_speed_m_s"]))),
