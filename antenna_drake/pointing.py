@@ -33,7 +33,10 @@ PAPER_POINTING_REQUIREMENT_DEG = 0.05
 
 def unit_axis(axis_P) -> np.ndarray:
     """The boresight direction in the platform frame as a unit vector; ValueError names a zero or bad axis."""
-    a = np.asarray(axis_P, dtype=float).reshape(-1)
+    try:
+        a = np.asarray(axis_P, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"boresight_axis: three finite numbers are needed, got {axis_P!r}") from None
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise ValueError(f"boresight_axis: three finite numbers are needed, got {axis_P!r}")
     n = float(np.linalg.norm(a))

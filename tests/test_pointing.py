@@ -70,3 +70,22 @@ def test_summary_final_window_is_a_mean_not_one_sample():
         pointing.boresight_summary(t, R_d, R, final_window_s=-1)
     with pytest.raises(ValueError, match="boresight_axis"):
         pointing.boresight_summary(t, R_d, R, axis_P=(0, 0, 0))
+
+
+def test_quaternions_of_half_turns_are_accurate_on_every_branch():
+    """Near 180 deg the trace is about -1 and the largest diagonal entry picks the branch (Shepperd)."""
+    rng = np.random.default_rng(11)
+    axes = rng.normal(size=(300, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    axes[:3] = np.eye(3)  # exactly about x, y and z: each non-w branch
+    R = Rotation.from_rotvec(axes * (np.pi - 1e-9)).as_matrix()
+    q = pointing._quaternion_wxyz(R)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), R, atol=1e-9)
+    assert np.all(q[:, 0] >= 0)
+
+
+@pytest.mark.parametrize("axis", [(0, 0), (1, 0, 0, 0), (np.nan, 0, 1), "z"])
+def test_a_bad_boresight_axis_is_refused_by_name(axis):
+    with pytest.raises(ValueError, match="boresight_axis"):
+        pointing.unit_axis(axis)
