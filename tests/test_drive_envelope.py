@@ -6,10 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from antenna_drake.config.scenario import ActuatorParams
+from antenna_drake.config.scenario import ActuatorParams, load_scenario
 from antenna_drake.config.validation import ScenarioError
 from antenna_drake.drive_envelope import drive_envelope, peak_force_n, rated_force_n
-from antenna_drake.scenario import load_scenario
 
 TS = dict(drive_envelope="torque_speed", motor_peak_torque_n_m=150.0, motor_rated_torque_n_m=60.0,
           motor_corner_speed_rpm=600.0, motor_no_load_speed_rpm=900.0)
@@ -84,6 +83,7 @@ def test_drake_drive_chain_clips_to_the_envelope_at_the_nut_speed():
         np.testing.assert_allclose(out, np.clip(np.clip(u, -6e4, 6e4), lo, hi), rtol=1e-12, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_a_run_saturates_on_the_envelope_and_is_not_aborted():
     """The paper maneuver asks about 0.12 m/s of the nuts; a drive whose voltage line ends at 0.11 m/s saturates
     (reported) and the nuts stay below its no-load speed; the run completes (the abort is for runaways)."""

@@ -9,11 +9,11 @@ import pytest
 from antenna_drake import kinematics as kin
 from antenna_drake.config.model_error import ModelErrorConfig
 from antenna_drake.config.run import SimulationConfig, load_run_config
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.control.model_error import controller_scenario, joint_offsets, sensor_errors, thermal_growth_m
 from antenna_drake.control.simulate import scaled_model_scenario, simulate_closed_loop
-from antenna_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +94,7 @@ def test_sensors_read_with_the_stated_scale_and_growth(cal):
     np.testing.assert_array_equal(wrong["imu_attitude"], exact["imu_attitude"])
 
 
+@pytest.mark.slow
 def test_hold_settles_where_the_models_kinematics_put_it(cal):
     """Joint positions and thermal growth the controller does not know: the integral drives its estimate
     (the model's forward kinematics of the encoder lengths) to the desired pose, so the true pose settles at
@@ -129,6 +130,7 @@ def test_model_scale_and_payload_mass_together_are_refused(tmp_path):
         load_run_config(p)
 
 
+@pytest.mark.slow
 def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
     from antenna_drake.cli import main
     from antenna_drake.control.simulate import simulate_run
@@ -138,6 +140,7 @@ def test_cli_model_error_is_reported_and_reruns_bit_identical(tmp_path, capsys):
                  "--model-error", "leg_stiffness=-0.1", "--model-error", "joint_position_m=5e-5"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["model_error"]["leg_stiffness"] == -0.1 and d["model_error"]["joint_position_m"] == 5e-5
+    assert d["limit_cycle"]["analysed"] is False  # 0.05 s: no settled window to look at
     meta = json.loads((out / "metadata.json").read_text())
     rerun_file = tmp_path / "rerun.yaml"
     rerun_file.write_text(meta["run_config_yaml"])
@@ -164,3 +167,30 @@ def test_study_parameters_are_the_model_error_terms():
     assert set(TERMS) <= {f.name for f in dataclasses.fields(ModelErrorConfig)}
     me = model_error_from_values({"model_error_leg_stiffness": -0.05, "swing_period_s": 3.0})
     assert me == ModelErrorConfig(leg_stiffness=-0.05)
+
+
+@pytest.mark.slow
+def test_control_study_propagates_a_model_error_range_to_the_boresight_error(cal):
+    """Linearised propagation of one model-error range (uniform 0-50 um joint positions) to the boresight error:
+    the band's standard deviation equals |dy/dx| sigma from two direct runs at mean +- h, and the term is ranked."""
+    import math
+
+    from antenna_drake.config.uncertainty import UncertainQuantity, UncertaintyConfig
+    from antenna_drake.paper.predictions import control_study, predict
+    from antenna_drake.uncertainty.metrics import closed_loop_metrics
+    from antenna_drake.uncertainty.propagation import FD_STEP_STD
+
+    q = UncertainQuantity(parameter="model_error_joint_position_m", distribution="uniform", lower=0.0, upper=5e-5,
+                          source="test: 0-50 um")
+    cfg = UncertaintyConfig(description="test", quantities=[q], calibration_covariance="none")
+    st = control_study(controller_scenario=cal, duration_s=0.3)
+    p = predict(st, "paper_calibrated", uncertainty=cfg, method="linearized")
+    d = p.to_dict()
+    e = next(x for x in d["entries"] if x["name"] == "control.max_boresight_error_deg")
+    sigma = 5e-5 / math.sqrt(12.0)
+    h = FD_STEP_STD * sigma
+    y = [closed_loop_metrics(cal, "paper", 0.3, cal, model_error=ModelErrorConfig(joint_position_m=2.5e-5 + s * h))
+         ["max_boresight_error_deg"] for s in (1.0, -1.0)]
+    assert e["std"] == pytest.approx(abs(y[0] - y[1]) / (2 * h) * sigma, rel=1e-6)
+    assert e["std"] > 0 and e["p97_5"] > e["p2_5"]
+    assert d["ranking"][0]["parameter"] == "model_error_joint_position_m"

@@ -14,9 +14,9 @@ import pytest
 from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.config.controllers import WorkspaceControllerConfig
 from antenna_drake.config.run import load_run_config, shipped_run_names
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.control.health import SimulationHealthError
 from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop, simulate_run
-from antenna_drake.scenario import load_scenario
 
 PAPER_BOUND_DEG = 0.05  # the paper's +-0.05 deg (given)
 _cache: dict = {}
@@ -148,7 +148,8 @@ def test_cli_simulate_writes_logs_and_refuses_non_empty_folder(tmp_path, capsys)
     # the integrator chosen by the step rule (antenna_drake.control.stepping), recorded with its reasons
     assert meta["simulation"]["simulator_config"]["integration_scheme"] == "semi_explicit_euler"
     integ = meta["setup"]["integrator"]
-    assert integ["steps_per_control_period"] == 4 and integ["step_times_omega"] < integ["stability_limit"]
+    assert integ["steps_per_control_period"] * integ["step_s"] == pytest.approx(1e-3, rel=1e-12)
+    assert integ["step_times_omega"] < integ["stability_limit"] and integ["step_matrix_spectral_radius"] < 1.001
     assert "drake" in meta["versions"]
     assert meta["leg_model"] == "series_elastic" and "controller: !CascadeControllerConfig" in meta["run_config_yaml"]
     logs = np.load(out / "closed_loop.npz")

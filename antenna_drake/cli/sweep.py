@@ -6,6 +6,8 @@ import argparse
 import signal
 import sys
 
+from antenna_drake import sweep as sw
+from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -14,7 +16,10 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.parameters import help_table
 from antenna_drake.progress import add_progress_arguments, progress_enabled
+from antenna_drake.sweep import METRICS
+from antenna_drake.sweep.dask_client import quiet_distributed
 
 NAME = "sweep"
 HELP = ("sweep pose / stiffness / payload / geometry parameters (grid or seeded random) and write "
@@ -60,26 +65,26 @@ def _epilog() -> str:
     import re
     import textwrap
 
-    from antenna_drake.parameters import help_table
-    from antenna_drake.sweep import METRICS
 
     def first_line(cls) -> str:
         line = (cls.__doc__ or "").strip().splitlines()[0]
         return re.sub(r":\w+:`~?([^`]+)`", r"\1", line)
 
     metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in METRICS.items())
+    limits = textwrap.fill(
+        "within_limits (the column after reason): 1 where an ok sample keeps every limit its metrics check (leg "
+        "lengths, the static and dynamic force maxima and the closed loop's force against legs.force_limit_n, its "
+        "nut speed against actuator.speed_limit_m_s), 0 beyond one; the JSON counts them (samples_beyond_limits).",
+        width=100)
     status = textwrap.fill(
         "exit status: 0 done; 2 bad input or a refused output path (before any work); 3 the Dask cluster lost "
         "its workers or its scheduler; 1 a file could not be written mid-run; 130/143 Ctrl-C/SIGTERM. After 1, 3, "
         "130 and 143 the finished chunks stay in FILE.parts/: rerun the same command to resume.", width=100)
     return ("parameters (--grid NAME=START:STOP:COUNT, --random NAME=LO:HI; name, allowed range, meaning):\n"
-            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{status}")
+            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{limits}\n\n{status}")
 
 
 def add_arguments(parser):
-    from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
-    from antenna_drake.sweep import METRICS
-
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = _epilog()
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
@@ -196,8 +201,6 @@ def run(args) -> CommandResult:
 
 
 def _run(args) -> CommandResult:
-    from antenna_drake import sweep as sw
-
     try:
         spec = sw.make_spec(args.grid, args.random, args.samples, args.seed)
         names = list(sw.CLI_DEFAULT_METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
@@ -219,8 +222,6 @@ def _run(args) -> CommandResult:
         _check_maps_folder(args.maps)
     scenario = load_scenario_arg(args)
     import contextlib
-
-    from antenna_drake.sweep.dask_client import quiet_distributed
 
     try:
         with quiet_distributed(restore=False) if args.scheduler is not None else contextlib.nullcontext():

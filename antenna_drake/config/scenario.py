@@ -33,7 +33,12 @@ import numpy as np
 from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
 from antenna_drake.config.antenna import AntennaConfig
-from antenna_drake.config.controllers import ControllerConfigUnion
+from antenna_drake.config.controllers import (
+    DEFAULT_CONTROLLER,
+    ControllerConfigUnion,
+    controller_config_class_by_tag,
+    default_controller_config,
+)
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
     MAX_BODY_MASS_KG,
@@ -165,6 +170,18 @@ class ActuatorParams:
     coulomb_friction_n: float = 300.0
     # Speed below which Coulomb friction is smoothed (a linear ramp to +-coulomb_friction_n), m/s.
     coulomb_smoothing_speed_m_s: float = 1.0e-3
+    # Friction model of the drives (antenna_drake.control.actuators): "smoothed_coulomb" (the Coulomb force on
+    # a linear ramp below coulomb_smoothing_speed_m_s; no stiction) or "lugre" (LuGre: a bristle state, stiction
+    # and a Stribeck curve; it sticks). Viscous friction is the screw's in both.
+    friction_model: str = "smoothed_coulomb"
+    # Breakaway (static) friction force of the lugre model, N (at least coulomb_friction_n).
+    stiction_friction_n: float = 450.0
+    # Stribeck speed of the lugre model: the friction falls from stiction to Coulomb over about this speed, m/s.
+    stribeck_speed_m_s: float = 1.0e-3
+    # Bristle stiffness sigma_0 of the lugre model (the presliding stiffness at the nut), N/m.
+    bristle_stiffness_n_per_m: float = 5.0e6
+    # Bristle damping sigma_1 of the lugre model, N s/m.
+    bristle_damping_n_s_per_m: float = 1.0e4
     # Largest nut speed the drive allows, m/s.
     speed_limit_m_s: float = 0.25
     # Time constant of the drive's force (current) loop, a first-order lag, s.
@@ -317,8 +334,7 @@ def resolve_scenario_path(name_or_path: str) -> Path:
         f"nor an existing YAML file")
 
 
-_TAGS = {"controller": lambda tag: __import__(
-    "antenna_drake.config.controllers", fromlist=["x"]).controller_config_class_by_tag(tag)}
+_TAGS = {"controller": controller_config_class_by_tag}
 
 
 def _checked_data(text: str, source: str) -> dict:
@@ -378,8 +394,6 @@ def _load_file(name_or_path: str, seen: tuple) -> Scenario:
 
 def _override_controller(scenario: Scenario, item: str) -> Scenario:
     """``--set controller.KEY=VALUE``: a field of the scenario's controller, or of the default (cascade) one."""
-    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, default_controller_config
-
     ctrl = scenario.controller if scenario.controller is not None else default_controller_config(DEFAULT_CONTROLLER)
     try:
         parts, value = yaml_io.split_override(item)

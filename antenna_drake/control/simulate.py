@@ -130,7 +130,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     ----------
     scenario : the simulated mechanism (a Scenario).
     maneuver : a :class:`Maneuver` or a shipped maneuver name.
-    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health.
+    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health,
+        and ``model_error`` (applied over ``controller_scenario`` unless ``controller_model`` is given; its sensor
+        terms always apply to the readings).
     controller_model : the controller's model (``ClosedFormModel``); default that of ``controller_scenario``.
     controller_scenario : the mechanism the controller is designed for (default ``scenario``;
         ``scaled_model_scenario(scenario, 1.2)`` for a 20 % heavy model).
@@ -155,7 +157,8 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
 
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
-    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se)
+    plant_scenario, k_bushing = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m, se,
+                                                         mode=config.mode)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
     from antenna_drake.control.model_error import controller_scenario as model_scenario
     from antenna_drake.control.model_error import sensor_errors
@@ -178,13 +181,12 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                            health=health_limits, sensor_errors=sensor_errors(scenario, config.model_error))
     sim = Simulator(cl.diagram)
     ctx = sim.get_mutable_context()
-    cl.initialize(ctx, scenario.home_pose)
+    cl.initialize(ctx, getattr(maneuver, "start_pose", scenario.home_pose))  # a sampled path starts at its own pose
     sim_config = config.resolved_simulator_config()
     if sim_config is None:
         from antenna_drake.control.stepping import reference_simulator_config
 
-        sim_config, integrator = reference_simulator_config(plant_scenario, cl.plant.spring_stiffness_n_per_m,
-                                                            cl.control_period_s, se, config.mode)
+        sim_config, integrator = reference_simulator_config(cl, ctx, plant_scenario, config.mode)
     else:
         integrator = {"rule": "the run's simulator_config"}
     integrator["simulator_config"] = {k: getattr(sim_config, k) for k in (
@@ -228,6 +230,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
     summary["mode"] = config.mode if config.resolved_simulator_config() is None else "custom"
     summary["model_error"] = config.model_error.as_dict()
+    from antenna_drake.control.limit_cycle import detect_limit_cycle
+
+    summary["limit_cycle"] = detect_limit_cycle(logs["time_s"], logs["rpy_error_rad"], maneuver.move_duration_s)
     result = ClosedLoopResult(scenario.name, maneuver, config, logs, summary, stats, failure,
                               monitor.resolved_limits(), setup)
     if failure is not None:
@@ -248,7 +253,7 @@ def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs)
     run.validate()
     if scenario is None:
         from antenna_drake.config.plausibility import check_scenario
-        from antenna_drake.scenario import load_scenario
+        from antenna_drake.config.scenario import load_scenario
 
         scenario = load_scenario(run.scenario, run.scenario_overrides)
         check_scenario(scenario)
@@ -330,11 +335,14 @@ def pointing_summary(logs: dict, antenna=None) -> dict:
     platform z axis and the paper's bound).
     """
     from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
-    from antenna_drake.pointing import pose_boresight_summary
+    from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 
     a = AntennaConfig() if antenna is None else antenna
-    out = pose_boresight_summary(logs["time_s"], logs["desired_pose"], logs["platform_pose"], a.axis_P,
-                                 a.final_window_s)
+    if "boresight_error_rad" in logs and "polarization_error_rad" in logs:  # as logged (about the same axis)
+        b, p = logs["boresight_error_rad"], logs["polarization_error_rad"]
+    else:
+        b, p = pose_pointing_errors_rad(logs["desired_pose"], logs["platform_pose"], a.axis_P)
+    out = pointing_stats(logs["time_s"], b, p, a.final_window_s)
     req = pointing_requirement(a)
     out.update({k: req[k] for k in ("beamwidth_deg", "pointing_requirement_deg", "requirement_source",
                                     "frequency_ghz", "dish_diameter_m", "beamwidth_fraction", "boresight_axis")})
