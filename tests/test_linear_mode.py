@@ -8,10 +8,10 @@ import pytest
 
 from antenna_drake.config.maneuver import get_maneuver
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.config.wind import WindConfig
 from antenna_drake.loop_analysis import linear_sim as ls
-from antenna_drake.scenario import load_scenario
 
 SCENARIO = "paper_calibrated"
 

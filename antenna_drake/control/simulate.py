@@ -130,7 +130,9 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     ----------
     scenario : the simulated mechanism (a Scenario).
     maneuver : a :class:`Maneuver` or a shipped maneuver name.
-    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health.
+    config : SimulationConfig (defaults when None): leg model, controller, sensors, wind, integrator, health,
+        and ``model_error`` (applied over ``controller_scenario`` unless ``controller_model`` is given; its sensor
+        terms always apply to the readings).
     controller_model : the controller's model (``ClosedFormModel``); default that of ``controller_scenario``.
     controller_scenario : the mechanism the controller is designed for (default ``scenario``;
         ``scaled_model_scenario(scenario, 1.2)`` for a 20 % heavy model).
@@ -251,7 +253,7 @@ def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs)
     run.validate()
     if scenario is None:
         from antenna_drake.config.plausibility import check_scenario
-        from antenna_drake.scenario import load_scenario
+        from antenna_drake.config.scenario import load_scenario
 
         scenario = load_scenario(run.scenario, run.scenario_overrides)
         check_scenario(scenario)
@@ -333,11 +335,14 @@ def pointing_summary(logs: dict, antenna=None) -> dict:
     platform z axis and the paper's bound).
     """
     from antenna_drake.config.antenna import AntennaConfig, pointing_requirement
-    from antenna_drake.pointing import pose_boresight_summary
+    from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 
     a = AntennaConfig() if antenna is None else antenna
-    out = pose_boresight_summary(logs["time_s"], logs["desired_pose"], logs["platform_pose"], a.axis_P,
-                                 a.final_window_s)
+    if "boresight_error_rad" in logs and "polarization_error_rad" in logs:  # as logged (about the same axis)
+        b, p = logs["boresight_error_rad"], logs["polarization_error_rad"]
+    else:
+        b, p = pose_pointing_errors_rad(logs["desired_pose"], logs["platform_pose"], a.axis_P)
+    out = pointing_stats(logs["time_s"], b, p, a.final_window_s)
     req = pointing_requirement(a)
     out.update({k: req[k] for k in ("beamwidth_deg", "pointing_requirement_deg", "requirement_source",
                                     "frequency_ghz", "dish_diameter_m", "beamwidth_fraction", "boresight_axis")})
