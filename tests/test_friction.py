@@ -213,6 +213,15 @@ def test_limit_cycle_detector_on_known_signals():
     assert not detect_limit_cycle(t, decay, 1.0)["detected"]
     noise = np.radians(1e-5) * rng.standard_normal((t.size, 3))
     assert not detect_limit_cycle(t, noise, 1.0)["detected"]
+    # a 40 Hz mode of damping ratio 0.1 rung by white noise: narrow-band, but it decorrelates over periods
+    from scipy.signal import lfilter
+
+    w, zeta, T = 2 * np.pi * 40.0, 0.1, 1e-3
+    r, th = np.exp(-zeta * w * T), w * T * np.sqrt(1 - zeta ** 2)
+    rung = np.zeros((t.size, 3))
+    rung[:, 0] = np.radians(1e-5) * lfilter([1.0], [1.0, -2 * r * np.cos(th), r * r], rng.standard_normal(t.size))
+    res = detect_limit_cycle(t, rung, 1.0)
+    assert 30.0 < res["frequency_hz"] < 50.0 and not res["detected"]  # (a 1 s spectrum of a 8 Hz wide peak)
     assert not detect_limit_cycle(t[:500], cyc[:500], 0.3)["analysed"]  # too short a settled window
 
 

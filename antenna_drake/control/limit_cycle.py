@@ -9,8 +9,11 @@ mean removed:
   interpolation between bins), above ``1 / window`` (a drift is no cycle);
 * ``amplitude_deg``: ``sqrt(2)`` times its standard deviation (a sinusoid's
   amplitude);
-* ``periodicity``: its normalised autocorrelation at one period (1 for a
-  perfect cycle, about 0 for noise);
+* ``periodicity``: the smallest of its normalised autocorrelations at one,
+  two and three periods (those within half the window): about 1 for a
+  sustained cycle at every lag, about 0 for noise, and ``exp(-2 pi zeta k)``
+  at k periods for a lightly damped mode of damping ratio zeta rung by noise,
+  which is a resonance, not a cycle;
 * ``sustained``: the standard deviation of the window's second half over its
   first half (about 1 for a cycle, well below 1 for a decaying transient).
 
@@ -83,7 +86,11 @@ def detect_limit_cycle(time_s: np.ndarray, rpy_error_rad: np.ndarray, move_end_s
     half = x.size // 2
     s1, s2 = float(x[:half].std()), float(x[half:].std())
     sustained = s2 / s1 if s1 > 0 else 0.0
-    periodicity = _autocorrelation(x, int(round(1.0 / (f * dt)))) if math.isfinite(f) and f > 0 else 0.0
+    periodicity = 0.0
+    if math.isfinite(f) and f > 0:
+        lag = 1.0 / (f * dt)
+        lags = [int(round(k * lag)) for k in (1, 2, 3) if k * lag <= x.size / 2] or [int(round(lag))]
+        periodicity = min(_autocorrelation(x, m) for m in lags)
     amp = math.sqrt(2.0) * float(x.std())
     detected = bool(periodicity >= MIN_PERIODICITY and sustained >= MIN_SUSTAINED and amp > min_amplitude_deg)
     out.update(analysed=True, detected=detected, amplitude_deg=amp, frequency_hz=f, periodicity=periodicity,
