@@ -129,6 +129,8 @@ class ForceStudyResult:
     static_force_n: np.ndarray
     load_change: LoadChange | None = None
     paper_max_force_n: list | None = None
+    # The payload mass the platform carried in this study, kg (load_kg may name a load case instead).
+    payload_kg: float | None = None
 
     def to_dict(self) -> dict:
         p = self.profile
@@ -174,7 +176,7 @@ def force_study(scenario: Scenario, profile: SwingProfile, load_kg: float | None
     k = np.argmax(np.abs(tau), axis=0)
     static = model.actuator_forces(g.home_pose, np.zeros(6), np.zeros(6))
     return ForceStudyResult(profile, float(sc.payload.mass_kg), sc.name, t, X, V, Vd, tau, np.abs(tau).max(axis=0),
-                            t[k], static, change)
+                            t[k], static, change, payload_kg=float(sc.payload.mass_kg))
 
 
 # The paper's Table 2 study, its layout and load cases live in antenna_drake.paper.forces / paper.tables;

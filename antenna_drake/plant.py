@@ -12,7 +12,7 @@ Two leg models:
   freedom (6 platform, 6 x (2 universal + 1 prismatic)); each leg's
   prismatic joint ``leg_i`` carries the axial spring, resting at the home
   length, and the actuator force (with ``leg_springs=False``: an ideal force
-  source on a rigid leg, the first round's closed loop);
+  source on a rigid leg, the idealised closed loop);
 * series-elastic legs (``series_elastic=True``, the closed loop): 30 degrees
   of freedom; per leg the actuated joint ``actuator_i`` moves the ball-screw
   nut (rotor inertia reflected to it, viscous screw friction as damping), the

@@ -130,7 +130,7 @@ def test_untagged_controller_section_says_how_to_tag_it(tmp_path):
 
 
 def test_exact_state_with_the_cascade_controller_is_refused(tmp_path, capsys):
-    msg = ("exact_state_feedback runs the first round's workspace controller (inverse_dynamics or pd_legs); "
+    msg = ("exact_state_feedback runs the idealised workspace controller (inverse_dynamics or pd_legs); "
            "controller cascade cannot read the exact state")
     out = tmp_path / "flags"
     assert main(["simulate", "--exact-state", "--leg-model", "ideal_force", "--controller", "cascade",

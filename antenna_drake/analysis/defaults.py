@@ -3,7 +3,7 @@
 They are the paper's settings of its harmonic-response study (Zhang et al.
 2022, Sec. 4.2: 500 N along x, y and z at the platform centre, structural
 damping ratio 0.02; its Table 4 frequencies lie on a logarithmic grid of 50
-points per decade, PAPER_NOTES), used as the defaults of every mechanism so
+points per decade), used as the defaults of every mechanism so
 that a plain ``antenna-drake frf`` compares with the paper.
 :mod:`antenna_drake.paper.values` refers to these names; nothing else writes
 the numbers.

@@ -29,7 +29,7 @@ Peaks
 Every resonance peak inside the range is located exactly (a vectorised zoom
 on |H| around each natural frequency, not limited by the grid). The paper's
 Table 4 is reproduced by taking the largest value on a logarithmic grid of
-50 points per decade (PAPER_NOTES), reported beside it. When the largest
+50 points per decade, reported beside it. When the largest
 response of the range lies at its upper end (or at a lower end above 0 Hz)
 the response may go on rising outside it: :meth:`FrfResult.range_end_warnings`
 says so.

@@ -19,7 +19,7 @@ each leg's mass at its platform joint B_i:
 
     (I1, I2 the links' transverse inertias about their COM, c1 measured
     from A_i, c2 from B_i). What it leaves out: the axial spin that a
-    universal joint forces on the leg (PAPER_NOTES), the links' inertia
+    universal joint forces on the leg, the links' inertia
     products, gravity and preload stiffness.
 ``lumping="none"``
     Massless legs.

@@ -136,3 +136,24 @@ def controller_config_for(name: str | None, scenario):
     if own is not None and (name is None or controller_name_of(own) == name):
         return own
     return default_controller_config(name or DEFAULT_CONTROLLER)
+
+
+def empty_platform_note(command: str, scenario) -> str | None:
+    """The line a closed-loop command adds to its output when the platform is empty (the scenario has no payload),
+    or None when it carries one. The closed-loop commands default to ``paper_k1``, the paper's mechanism without
+    the antenna; ``paper_calibrated`` carries the fitted modal payload, ``paper_10t`` the 10 t load."""
+    if float(scenario.payload.mass_kg) > 0:
+        return None
+    return (f"NOTE: scenario {scenario.name} carries no payload: the platform is empty. --scenario paper_calibrated "
+            f"(the fitted modal payload) or paper_10t (10 t) carry one.")
+
+
+def with_empty_platform_note(result: CommandResult, command: str, scenario) -> CommandResult:
+    """``result`` with :func:`empty_platform_note` as the last line of its text and ``payload_kg`` /
+    ``empty_platform`` in its data."""
+    note = empty_platform_note(command, scenario)
+    result.data.setdefault("payload_kg", float(scenario.payload.mass_kg))
+    result.data["empty_platform"] = note is not None
+    if note is not None:
+        result.text = result.text.rstrip("\n") + "\n" + note
+    return result

@@ -8,7 +8,14 @@ output path are checked.
 
 from __future__ import annotations
 
-from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument, add_scenario_argument, finite_float
+from antenna_drake.cli.common import (
+    CommandResult,
+    UsageError,
+    add_json_argument,
+    add_scenario_argument,
+    finite_float,
+    with_empty_platform_note,
+)
 
 NAME = "linearize"
 HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with --closed-loop, of the sampled loop at "
@@ -147,7 +154,8 @@ def run(args) -> CommandResult:
             lines.insert(-1, f"{leg}: gain margin {_num(m.get('gain_margin_db'))} dB at "
                              f"{_num(m.get('gain_margin_hz'))} Hz, phase margin {_num(m.get('phase_margin_deg'))} deg at "
                              f"{_num(m.get('phase_margin_hz'))} Hz (as antenna-drake loop computes them)")
-    return CommandResult(summary, "\n".join(lines))
+    result = CommandResult(summary, "\n".join(lines))
+    return with_empty_platform_note(result, NAME, scenario) if args.closed_loop else result
 
 
 def _num(x) -> str:

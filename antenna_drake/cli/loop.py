@@ -13,6 +13,7 @@ from antenna_drake.cli.common import (
     add_scenario_argument,
     finite_float,
     whole_number,
+    with_empty_platform_note,
 )
 from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, write_output_file
 
@@ -102,4 +103,4 @@ def run(args) -> CommandResult:
     ]
     if files:
         lines.append(f"wrote {files['bode_csv']}")
-    return CommandResult(data, "\n".join(lines))
+    return with_empty_platform_note(CommandResult(data, "\n".join(lines)), NAME, scenario)

@@ -44,6 +44,7 @@ from antenna_drake.cli.common import (
     add_scenario_argument,
     check_scenario_overrides,
     finite_float,
+    with_empty_platform_note,
 )
 from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
@@ -155,9 +156,9 @@ def add_arguments(parser):
                         help="the same as --controller inverse_dynamics|pd_legs (kept for scripts)")
     parser.add_argument("--leg-model", choices=list(LEG_MODELS), default=None,
                         help="series_elastic (default: actuator in series with the leg spring) or ideal_force "
-                             "(the first round's force source on a rigid leg)")
+                             "(the idealised force source on a rigid leg)")
     parser.add_argument("--exact-state", action="store_true",
-                        help="ideal_force legs only: the first round's controller reading the exact plant state "
+                        help="ideal_force legs only: the idealised controller reading the exact plant state "
                              "(an idealisation, for comparison)")
     parser.add_argument("--wind", action="store_true", help="apply the wind load (default 10 m/s plus seeded gusts)")
     parser.add_argument("--wind-speed-m-s", type=finite_float("--wind-speed-m-s", 0.0, 60.0), default=None,
@@ -399,7 +400,8 @@ def run(args) -> CommandResult:
         raise SystemExit(128 + signum) from None
     dest = Path(stage.target)
     files = {k: str(dest / Path(v).name) for k, v in names.items()}
-    return _report(result, failure, cfg, scenario, maneuver, dest, files, stop)
+    return with_empty_platform_note(_report(result, failure, cfg, scenario, maneuver, dest, files, stop), NAME,
+                                    scenario)
 
 
 def _signal_named_in(e: KeyboardInterrupt) -> int:

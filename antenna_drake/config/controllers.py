@@ -48,7 +48,7 @@ class WorkspaceControllerConfig:
     """The paper's workspace inverse-dynamics law (Fig. 11), or the same gains as a leg PD law.
 
     ``e'' + K_d e' + K_p e = 0`` with both error dynamics at 25 Hz,
-    critically damped, by default (the first round's law, kept as the
+    critically damped, by default (the idealised law, kept as the
     reference and to show what it does on a compliant plant).
     """
 

@@ -89,13 +89,13 @@ class SimulationConfig:
     bushing_stiffness_n_per_m: float | None = None
     # Leg model: "series_elastic" or "ideal_force" ("": the scenario's leg_model).
     leg_model: str = ""
-    # ideal_force legs only: add the legs' springs in parallel with the force source (first round's option).
+    # ideal_force legs only: add the legs' springs in parallel with the force source (an option of the idealised model).
     leg_springs: bool = False
     # Controller (None: the scenario's controller section, else the default cascade controller).
     controller: ControllerConfigUnion | None = None
     # Sensors between plant and controller.
     sensors: SensorsConfig = field(default_factory=SensorsConfig)
-    # The first round's idealisation: the Fig. 11 law reads the exact plant pose and twist
+    # The idealisation: the Fig. 11 law reads the exact plant pose and twist
     # (ideal_force legs only; for comparison, not for sizing).
     exact_state_feedback: bool = False
     # Coulomb friction of the actuators (always off in linear analyses).
@@ -162,13 +162,13 @@ class SimulationConfig:
 
 
 def check_exact_state_controller(config: SimulationConfig) -> None:
-    """exact_state_feedback runs the first round's workspace controller: refuse any other controller config
+    """exact_state_feedback runs the idealised workspace controller: refuse any other controller config
     (the simulation would silently replace it by the workspace controller's defaults)."""
     from antenna_drake.config.controllers import WorkspaceControllerConfig
 
     c = config.controller
     if config.exact_state_feedback and c is not None and not isinstance(c, WorkspaceControllerConfig):
-        raise ConfigError(f"exact_state_feedback runs the first round's workspace controller (inverse_dynamics or "
+        raise ConfigError(f"exact_state_feedback runs the idealised workspace controller (inverse_dynamics or "
                           f"pd_legs); controller {controller_name_of(c)} cannot read the exact state: choose one of "
                           f"those or drop exact_state_feedback")
 

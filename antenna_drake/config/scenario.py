@@ -267,7 +267,7 @@ class Scenario:
     # Motor, screw and drive of each leg (leg_model series_elastic).
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
     # Leg model of closed-loop runs: "series_elastic" (actuator degree of freedom in series with
-    # the leg spring) or "ideal_force" (a massless force source on a rigid leg, the first round's).
+    # the leg spring) or "ideal_force" (a massless force source on a rigid leg, the idealised model).
     leg_model: str = "series_elastic"
     bushing: BushingParams = field(default_factory=BushingParams)
     limits: JointLimits = field(default_factory=JointLimits)

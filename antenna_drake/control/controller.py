@@ -32,11 +32,11 @@ from pydrake.systems.framework import LeafSystem
 from antenna_drake import kinematics as kin
 from antenna_drake.config.controllers import WorkspaceControllerConfig
 
-# The rotation helpers live in antenna_drake.rotations (re-exported here: the first round's import path).
+# The rotation helpers live in antenna_drake.rotations (re-exported here: the earlier import path).
 from antenna_drake.rotations import pose_error, rotation_vector, rpy_equivalent_error  # noqa: F401
 from antenna_drake.rotations import pose_error_one as _pose_error_one
 
-#: The Fig. 11 controller's configuration (the name the first round used).
+#: The Fig. 11 controller's configuration (its earlier name).
 ControllerConfig = WorkspaceControllerConfig
 
 

@@ -13,8 +13,8 @@ from the true plant state, never from the sensors. Controllers, sensors and
 wind are discrete (zero-order hold), so no Python runs inside the plant's
 derivative evaluations.
 
-``leg_model="ideal_force"`` is the first round's plant (an ideal force source
-on a rigid leg); with ``exact_state=True`` the first round's controller reads
+``leg_model="ideal_force"`` is the idealised plant (an ideal force source
+on a rigid leg); with ``exact_state=True`` the idealised controller reads
 the exact plant pose and twist there (kept for comparison only).
 """
 
@@ -325,7 +325,7 @@ def build_closed_loop(
     controller : a registered controller config (default: the scenario's, else cascade).
     leg_model : "series_elastic" or "ideal_force" (default the scenario's ``leg_model``).
     sensors : sensor suite (default :class:`SensorsConfig`).
-    exact_state : ideal_force legs only: the first round's Fig. 11 controller on the exact state.
+    exact_state : ideal_force legs only: the Fig. 11 controller on the exact state (idealised).
     wind : wind load (None for none).
     leg_springs : ideal_force legs only: add the leg springs in parallel with the force sources.
     coulomb : include the actuators' Coulomb friction.
@@ -347,7 +347,7 @@ def build_closed_loop(
     if exact_state and se:
         from antenna_drake.config.validation import ConfigError
 
-        raise ConfigError("exact_state_feedback applies to leg_model ideal_force only (the first round's plant)")
+        raise ConfigError("exact_state_feedback applies to leg_model ideal_force only (the idealised plant)")
     ctrl_scenario = scenario if controller_scenario is None else controller_scenario
     model = ClosedFormModel(ctrl_scenario) if controller_model is None else controller_model
     ctrl_cfg = _resolve_controller(scenario, controller)

@@ -222,7 +222,8 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     failure = monitor.failure
     t_end = duration if failure is None else float(ctx.get_time())
     summary = summarize(logs, t_end, wall, plant_scenario.legs.force_limit_n, antenna=scenario.antenna)
-    setup = {**_setup(cl, config, k_bushing), "leg_damping_n_s_per_m": c_leg, "integrator": integrator}
+    setup = {**_setup(cl, config, k_bushing), "leg_damping_n_s_per_m": c_leg, "integrator": integrator,
+             "force_limit_n": float(plant_scenario.legs.force_limit_n), "payload_kg": float(scenario.payload.mass_kg)}
     summary.update({"complete": failure is None, "failure": None if failure is None else failure.as_dict(),
                     "requested_duration_s": float(duration), "leg_model": setup["leg_model"],
                     "controller": setup["controller"], "bushing_stiffness_n_per_m": k_bushing})
@@ -268,7 +269,7 @@ def _setup(cl, config: SimulationConfig, k_bushing: float) -> dict:
 
     ctrl = cl.controller
     cfg = getattr(ctrl, "config", None)
-    name = "inverse_dynamics (exact state, first round)" if cl.exact_state else (
+    name = "inverse_dynamics (exact state, idealised)" if cl.exact_state else (
         controller_name_of(cfg) if cfg is not None else type(ctrl).__name__)
     gains = ctrl.gains() if hasattr(ctrl, "gains") else {}
     return {"leg_model": "series_elastic" if cl.plant.series_elastic else "ideal_force", "controller": name,

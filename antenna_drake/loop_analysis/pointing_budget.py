@@ -69,7 +69,7 @@ BUDGET_RUNS = ("servo", "servo_stiff", "model", "no_wind", "total")
 
 @dataclasses.dataclass
 class BudgetSetup:
-    """The run budgeted (defaults: the issue's requirement run)."""
+    """The run budgeted (defaults: the requirement run)."""
 
     # Shipped maneuver name or a Maneuver.
     maneuver: Any = "paper"

@@ -167,11 +167,18 @@ def study_uncertainty(opt) -> Section:
     ]
     groups3 = [(f"{pos}, {k}", [(f"f{j}", f"table3.{pos}.{k}.f{j}") for j in range(1, 6)])
                for pos in ("initial", "roll20") for k in stiff]
-    groups2 = [(f"{m}, {ld.replace('_', ' ')}", [(f"{i}", f"table2.{m}.{ld}.leg{i}") for i in range(1, 7)] +
+    from antenna_drake.paper.forces import SHIPPED
+    from antenna_drake.paper.values import TABLE2_LOAD_KG
+    from antenna_drake.scenario import load_scenario
+
+    m0 = float(load_scenario(SHIPPED.scenario).payload.mass_kg)  # the 'no load' case carries the modal payload
+    carried = {"no_load": f"no load ({m0 / 1e3:.4g} t on the platform)",
+               "10t": f"{TABLE2_LOAD_KG / 1e3:g} t ({(m0 + TABLE2_LOAD_KG) / 1e3:.4g} t on the platform)"}
+    groups2 = [(f"{m}, {carried[ld]}", [(f"{i}", f"table2.{m}.{ld}.leg{i}") for i in range(1, 7)] +
                 [("max", f"table2.{m}.{ld}.max")]) for m in ("roll", "pitch") for ld in ("no_load", "10t")]
     figs = {"table3_bands": plot_bands(t3, groups3, relative=True, ylabel="ours vs paper (%)",
                                        title="Table 3: natural frequencies, 95 % band and nominal, relative to the "
-                                             "paper's value"),
+                                             f"paper's value; {carried['no_load'].removeprefix('no load (')[:-1]}"),
             "table2_bands": plot_bands(t2, groups2, unit_scale=1e-3, ylabel="max |force| (kN)",
                                        title="Table 2: maximum actuator force per leg (paper numbering), 95 % band, "
                                              "hypotheses H1-H4")}

@@ -1,7 +1,7 @@
 """The modal payload of the paper fitted to Table 3 (initial position, K1) and nothing else.
 
 The paper's modal model must have carried a payload of the order of 2 t that
-it does not state (PAPER_NOTES). :func:`calibrate_paper` fits its mass,
+it does not state. :func:`calibrate_paper` fits its mass,
 transverse and axial inertia and centre-of-mass height with
 :func:`antenna_drake.calibration.calibrate`; the shipped scenario
 ``paper_calibrated`` and its covariance file are what it computes
@@ -28,7 +28,7 @@ def calibrate_paper(scenario: Scenario | None = None, frequency_uncertainty_rel:
     """Fit the modal payload to the initial-position K1 row of the paper's Table 3 (and nothing else).
 
     The paper's modal model must have carried a payload of the order of 2 t
-    that it does not state (PAPER_NOTES); its mass, transverse and axial
+    that it does not state; its mass, transverse and axial
     inertia and centre-of-mass height are fitted here, starting from the
     geometric means of the bounds. ``frequency_uncertainty_rel``: the 1-sigma
     relative uncertainty of each of the paper's frequencies behind the reported

@@ -2,9 +2,9 @@
 
 :func:`study_control` (``antenna-drake reproduce``) runs
 
-* the headline run (the issue's requirement): ``simulate --maneuver paper --wind-speed-m-s 20
+* the headline run (the requirement): ``simulate --maneuver paper --wind-speed-m-s 20
   --model-scale 1.2`` with sensor noise, cascade controller, series-elastic legs, for paper_calibrated
-  and paper_10t; the first round's plant (ideal force legs, exact state) with the paper's Fig. 11 law
+  and paper_10t; the idealised plant (ideal force legs, exact state) with the paper's Fig. 11 law
   in the same conditions as comparison rows;
 * the closed-loop margins of ``antenna-drake loop`` for paper_k1, paper_k2, paper_calibrated and
   paper_10t (cascade), the paper's law and the leg PD law on the same plant (stability from the poles),
@@ -28,7 +28,7 @@ from antenna_drake.report import Section, Table
 
 #: Scenarios of the margins table.
 MARGIN_SCENARIOS = ("paper_k1", "paper_k2", "paper_calibrated", "paper_10t")
-#: Payloads of the budget and the envelope (the issue's requirement).
+#: Payloads of the budget and the envelope (the requirement's).
 PAYLOADS = ("paper_calibrated", "paper_10t")
 #: Laws shown on the series-elastic plant beside the cascade (stability from the loop only).
 OTHER_LAWS = ("inverse_dynamics", "pd_legs")
@@ -57,7 +57,7 @@ def _p_only():
 
 
 def _run_specs(short: bool, setup):
-    """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
+    """Every simulation of the study: the budget chains, the P-only runs, the idealised plant."""
     from antenna_drake.config.controllers import WorkspaceControllerConfig
     from antenna_drake.config.run import SimulationConfig
     from antenna_drake.control.simulate import scaled_model_scenario
@@ -80,7 +80,7 @@ def _run_specs(short: bool, setup):
         cfg = SimulationConfig(duration_s=setup.duration_s, leg_model="ideal_force", exact_state_feedback=True,
                                controller=WorkspaceControllerConfig(), bushing_stiffness_n_per_m=1e9, wind=setup.wind)
         specs.append(RunSpec(f"{name}:first_round", s, cfg, scaled_model_scenario(s, setup.model_scale),
-                             setup.maneuver, "first round: ideal force legs, exact state, Fig. 11 law"))
+                             setup.maneuver, "idealised plant: ideal force legs, exact state, Fig. 11 law"))
     return specs
 
 
@@ -164,7 +164,7 @@ def _tracking_rows(runs, budgets, loops, bound, setup):
                             f"damping {p['damping_ratio']:.2g}, abs(z) = {p['magnitude_z']:.4f})", *[math.nan] * 8,
                             math.nan, math.nan, None, bound, False, math.nan])
     for key in (k for k in runs if k.endswith(":first_round")):
-        row(key.split(":")[0], "first round: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
+        row(key.split(":")[0], "idealised plant: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
     return out
 
 
@@ -337,9 +337,13 @@ def study_control(opt) -> Section:
     loops: dict = {}
     for (n, law), e in entries.items():
         loops.setdefault(n, {})[law] = e["entry"]
-    bodes = {n: e["bode"] for (n, law), e in entries.items() if law == "cascade" and "bode" in e}
-    marks = {n: e["marks"] for (n, law), e in entries.items() if law == "cascade" and "marks" in e}
-    dists = {n: e["disturbance"] for (n, law), e in entries.items() if law == "cascade" and "disturbance" in e}
+    from antenna_drake.plots.common import load_text
+
+    loads = {n: load_text(load_scenario(n)) for n in {*margin_names, *payloads, "paper_k1"}}
+    named = lambda n: f"{n} ({loads[n]})"  # noqa: E731 - every legend entry and title states the load
+    bodes = {named(n): e["bode"] for (n, law), e in entries.items() if law == "cascade" and "bode" in e}
+    marks = {named(n): e["marks"] for (n, law), e in entries.items() if law == "cascade" and "marks" in e}
+    dists = {named(n): e["disturbance"] for (n, law), e in entries.items() if law == "cascade" and "disturbance" in e}
     budgets, envelopes = {}, {}
     for name in payloads:
         s = load_scenario(name)
@@ -361,13 +365,21 @@ def study_control(opt) -> Section:
     env_t, val_t = _envelope_tables(envelopes, loops, path, BOUND)
     tables = [tracking, _margins_table(loop_rows), _budget_table(budgets, BOUND), env_t, val_t]
     heads = [runs[f"{n}:total"] for n in payloads] + [runs[k] for k in runs if k.startswith("paper_k1:first")]
-    titles = [f"{n}: cascade, series-elastic legs" for n in payloads] + ["paper_k1: first round (ideal legs, exact "
-                                                                        "state, Fig. 11 law)"]
+    titles = [f"{named(n)}: cascade, series-elastic legs" for n in payloads] + [
+        f"{named('paper_k1')}: ideal legs, exact state, Fig. 11 law"]
     figs = {"fig12_tracking_error": plots.plot_pointing_errors(heads, titles, BOUND),
-            "control_loop_bode": plots.plot_loop_bode(bodes, marks),
-            "control_disturbance_response": plots.plot_disturbance_response(dists),
-            "pointing_budget": plots.plot_pointing_budget(list(budgets.values()), BOUND),
-            "operating_envelope": plots.plot_envelope(list(envelopes.values()), BOUND)}
+            "control_loop_bode": plots.plot_loop_bode(
+                bodes, marks, "Leg loop L broken at the drive command (worst leg), cascade controller; dots: "
+                              "crossovers; the load of each mount in the legend"),
+            "control_disturbance_response": plots.plot_disturbance_response(
+                dists, "Wind disturbance response at the initial position (closed loop, cascade); the load of each "
+                       "mount in the legend"),
+            "pointing_budget": plots.plot_pointing_budget(
+                list(budgets.values()), BOUND, [f"{named(n)}: pointing error budget" for n in budgets]),
+            "operating_envelope": plots.plot_envelope(
+                list(envelopes.values()), BOUND, [f"{named(n)}, {c}" for (n, c) in envelopes],
+                "Operating envelope (lines: linear superposition; dots: time simulations); the load of each mount "
+                "in the legend")}
     text = _text(runs, budgets, envelopes, loops, BOUND, setup)
     summary = {"max_tracking_error_deg": {f"{r[0]}: {r[2]}": r[7] for r in tracking.rows if np.isfinite(r[7])},
                "max_boresight_error_deg": {f"{r[0]}: {r[2]}": r[8] for r in tracking.rows if np.isfinite(r[8])},
@@ -402,11 +414,11 @@ def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
     light = loops.get("paper_k1", {}).get("inverse_dynamics")
     if light is not None and light["stable"]:
         parts.append(f"On the light paper_k1 platform the paper's law is stable, with a phase margin of "
-                     f"{light['phase_margin_deg']:.3g} deg (the issue asks 40) and its lightest pole damped "
+                     f"{light['phase_margin_deg']:.3g} deg (the requirement asks 40) and its lightest pole damped "
                      f"{light['lightest_pole']['damping_ratio']:.2g}. ")
     first = [(k.split(":")[0], r) for k, r in runs.items() if k.endswith(":first_round")]
     if first:
-        parts.append("The first round's plant (ideal force legs, exact state) with the paper's law in the same "
+        parts.append("The idealised plant (ideal force legs, exact state) with the paper's law in the same "
                      "conditions: " + ", ".join(f"{r.summary['max_tracking_error_deg']:.2g} deg ({n})"
                                                  for n, r in first) + " (a proportional offset). ")
     for (n, c), env in envelopes.items():

@@ -123,7 +123,8 @@ def study_forces(opt: ReproduceOptions) -> Section:
             "centre, each motion is a one-way move to 20 deg, and the paper's legs are ours renumbered. Their 95 % "
             "bands are in 'Predictions with uncertainty'.")
     return Section("Actuator forces (paper Sec. 3.2, Table 2, Figs. 7-8)", text, [table, static_t],
-                   {"fig07_08_actuator_forces": plot_figures_7_8(results, leg_labels=labels)},
+                   {"fig07_08_actuator_forces": plot_figures_7_8(
+                       results, leg_labels=labels, force_limit_n=load_scenario(SHIPPED.scenario).legs.force_limit_n)},
                    {"max_abs_force_n": {f"{r.profile.motion}_{r.load_kg:g}kg": r.max_abs_force_n for r in results},
                     "max_abs_force_n_paper_numbering": {f"{r.profile.motion}_{r.load_kg:g}kg":
                                                         r.max_abs_force_n[list(numbering)] for r in results},
@@ -155,7 +156,7 @@ def study_calibration(opt: ReproduceOptions) -> Section:
                   note="Rigid-loop modal model of the Drake plant. These five numbers are the only data fitted.")
     sens = Table("calibration_sensitivity", "Normalised sensitivities d ln f / d ln p at the fit",
                  ["mode", *res.parameter_names], [[i + 1, *row] for i, row in enumerate(res.sensitivity)])
-    text = (f"The paper's modal model must have carried a payload it does not state (PAPER_NOTES). Least squares "
+    text = (f"The paper's modal model must have carried a payload it does not state. Least squares "
             f"over {', '.join(res.parameter_names)} matches the five given frequencies within "
             f"{100 * res.max_relative_error:.3f} % ({res.nfev} model evaluations, {res.message}). "
             "Everything the following sections compare with Table 3 (other rows) and Table 4 is a prediction of "
@@ -222,8 +223,11 @@ def study_modal(opt: ReproduceOptions) -> Section:
     home = an.analyse(pose_from_angles(an, 0.0), method="linearize")
     roll = an.analyse(pose_from_angles(an, 20.0), method="linearize")
     r_m = s.geometry().characteristic_length_m
-    figs = {"mode_shapes_initial": plot_mode_shapes(home, r_m, "paper_calibrated, K1, initial position"),
-            "mode_shapes_roll20": plot_mode_shapes(roll, r_m, "paper_calibrated, K1, roll 20 deg")}
+    from antenna_drake.plots.common import load_text
+
+    who = f"{s.name} ({load_text(s)}), K1"
+    figs = {"mode_shapes_initial": plot_mode_shapes(home, r_m, f"{who}, initial position"),
+            "mode_shapes_roll20": plot_mode_shapes(roll, r_m, f"{who}, roll 20 deg")}
     text = (f"Lowest closure (bushing) mode {home.lowest_closure_mode_hz:.0f} Hz, {home.separation_ratio:.0f} times "
             f"the highest mechanism mode. The near-degenerate first pair at the initial position "
             f"({home.frequencies_hz[0]:.3f} / {home.frequencies_hz[1]:.3f} Hz) splits at roll 20 deg "
@@ -260,8 +264,11 @@ def study_harmonic(opt: ReproduceOptions) -> Section:
         note="Modal superposition on the calibrated Drake linearization, structural damping ratio 0.02 per mode "
              "(given). 'Exact peak': each resonance located to machine precision. '50/decade grid': the same "
              "response sampled on the paper's logarithmic grid, which under-samples resonances narrower than its "
-             "4.7 % spacing (PAPER_NOTES).",
+             "4.7 % spacing.",
     )
-    figs = {"fig09_harmonic_initial": plot_frf(rows4, "initial"), "fig10_harmonic_roll20": plot_frf(rows4, "roll20")}
+    from antenna_drake.plots.common import load_text
+
+    figs = {"fig09_harmonic_initial": plot_frf(rows4, "initial", f"{s.name} ({load_text(s)})"),
+            "fig10_harmonic_roll20": plot_frf(rows4, "roll20", f"{s.name} ({load_text(s)})")}
     return Section("Harmonic response (paper Sec. 4.2, Table 4, Figs. 9-10)", "", [table], figs,
                    {"peak_amplitude_mm": {f"{r['position']}_{r['stiffness']}": r["peak_amplitude_mm"] for r in rows4}})

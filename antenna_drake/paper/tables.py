@@ -2,7 +2,7 @@
 
 Nothing here is tuned to the paper: its numbers (:mod:`antenna_drake.paper.values`)
 are printed next to ours for comparison only. Our values depend on the
-scenario (the paper's modal mass and geometry are not given; PAPER_NOTES).
+scenario (the paper's modal mass and geometry are not given).
 """
 
 from __future__ import annotations

@@ -33,7 +33,13 @@ def plot_mechanism(geometry: kin.Geometry, X: np.ndarray, ax=None, title: str = 
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_zlim(0, 2 * r)
-    ax.set_title(title)
+    from matplotlib.ticker import MaxNLocator
+
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # few ticks: a 3-D axis crowds its labels
+        axis.set_major_locator(MaxNLocator(4))
+    ax.tick_params(labelsize=7)
+    ax.set_box_aspect(None, zoom=0.85)  # room for the axis labels inside the panel
+    ax.set_title(title, fontsize=10)
     return ax
 
 
@@ -41,7 +47,7 @@ def plot_motion_forms(geometry: kin.Geometry, angle_deg: float = 20.0):
     """Initial position, roll and pitch by ``angle_deg`` (paper Fig. 5): one figure with three panels."""
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(13, 4.5))
+    fig = plt.figure(figsize=(13, 5.0), layout="constrained")
     poses = [
         ("initial position", geometry.home_pose),
         (f"roll {angle_deg:g} deg", kin.pose_from_rpy_deg(angle_deg, 0, 0, geometry.home_pose)),
@@ -51,7 +57,6 @@ def plot_motion_forms(geometry: kin.Geometry, angle_deg: float = 20.0):
         ax = fig.add_subplot(1, 3, k + 1, projection="3d")
         L = kin.leg_lengths(geometry, X)
         plot_mechanism(geometry, X, ax, f"{name}\nlegs {L.min():.3f}-{L.max():.3f} m")
-    fig.tight_layout()
     return fig
 
 

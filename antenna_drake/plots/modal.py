@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 
-def plot_frf(rows, position: str = "initial"):
+def plot_frf(rows, position: str = "initial", load: str = ""):
     """Figs. 9/10 analogue: displacement amplitude (mm) vs frequency for x, y, z, one curve per row.
 
     ``rows`` are the dicts of :func:`antenna_drake.paper.tables.table4` (keys
     ``position``, ``stiffness`` and ``frf``, an :class:`~antenna_drake.analysis.frf.FrfResult`);
-    those of ``position`` are drawn, exact peaks marked.
+    those of ``position`` are drawn, exact peaks marked; ``load`` (what the platform carries) joins the title.
     """
     import matplotlib.pyplot as plt
 
@@ -30,9 +30,9 @@ def plot_frf(rows, position: str = "initial"):
         ax.set_ylabel("displacement amplitude (mm)")
     axes[0].legend()
     f0 = sel[0]["frf"] if sel else None
-    load = (f"{f0.amplitude_n:g} N at the platform centre, damping ratio {f0.damping_ratio:g} ({f0.damping})"
-            if f0 is not None else "")
-    fig.suptitle(f"Harmonic response, {position}: {load} (exact peaks marked)")
+    force = (f"{f0.amplitude_n:g} N at the platform centre, damping ratio {f0.damping_ratio:g} ({f0.damping})"
+             if f0 is not None else "")
+    fig.suptitle(f"Harmonic response, {position}{', ' + load if load else ''}: {force} (exact peaks marked)")
     fig.tight_layout()
     return fig
 
@@ -45,7 +45,7 @@ def plot_mode_shapes(result, length_m: float, title: str = ""):
     import matplotlib.pyplot as plt
 
     n = result.frequencies_hz.size
-    fig, axes = plt.subplots(1, n, figsize=(2.2 * n, 2.8), sharey=True)
+    fig, axes = plt.subplots(1, n, figsize=(2.2 * n, 3.2), sharey=True, layout="constrained")
     w = np.array([1, 1, 1] + [length_m] * 3)
     names = ["x", "y", "z", "r*rx", "r*ry", "r*rz"]
     for j, ax in enumerate(np.atleast_1d(axes)):
@@ -57,5 +57,4 @@ def plot_mode_shapes(result, length_m: float, title: str = ""):
     fig.suptitle((title + ": " if title else "") + f"mode shapes at C; x, y, z translations and rotations "
                  f"r*rx, r*ry, r*rz (rad times r = {length_m:.3g} m, the platform joint radius), unit norm",
                  fontsize=9)
-    fig.tight_layout()
     return fig

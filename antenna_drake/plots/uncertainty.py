@@ -20,7 +20,8 @@ def plot_bands(prediction, groups, *, relative: bool = False, unit_scale: float 
 
     n = len(groups)
     nrows = int(np.ceil(n / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6.2 * ncols, 3.3 * nrows), squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6.2 * ncols, 3.3 * nrows + 0.5), squeeze=False,
+                             layout="constrained")
     for ax, (panel, items) in zip(axes.ravel(), groups):
         xs: list[int] = []
         labels: list[str] = []
@@ -49,8 +50,8 @@ def plot_bands(prediction, groups, *, relative: bool = False, unit_scale: float 
             ax.axhline(0.0, color="k", lw=0.6)
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
-    axes.ravel()[0].legend(fontsize=7, loc="best")
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    handles, names = axes.ravel()[0].get_legend_handles_labels()
+    fig.legend(handles, names, fontsize=8, loc="outside lower center", ncol=len(names), frameon=False)
     return fig
