@@ -6,7 +6,7 @@ import pytest
 
 from antenna_drake.cli import main
 from antenna_drake.cli.common import empty_platform_note
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 @pytest.mark.parametrize("name,empty", [("paper_k1", True), ("paper_calibrated", False), ("paper_10t", False)])

@@ -71,8 +71,8 @@ def test_every_figure_of_reproduce_is_clean(tmp_path, checked_figures):
 
 @pytest.fixture(scope="module")
 def short_run():
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.control.simulate import SimulationConfig, simulate_closed_loop
-    from antenna_drake.scenario import load_scenario
 
     return simulate_closed_loop(load_scenario("paper_10t"), "paper", SimulationConfig(duration_s=0.3))
 

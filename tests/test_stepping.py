@@ -10,13 +10,13 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import apply_overrides, load_scenario
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.control import stepping as st
 from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
 from antenna_drake.control.simulate import simulate_closed_loop
 from antenna_drake.control.trajectory import get_maneuver
 from antenna_drake.loop_analysis import linear_model as lm
-from antenna_drake.scenario import apply_overrides, load_scenario
 
 SCENARIOS = ["paper_k1", "paper_k2", "paper_calibrated", "paper_10t"]
 

@@ -8,14 +8,22 @@ output path are checked.
 
 from __future__ import annotations
 
+from antenna_drake import kinematics as kin
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
     add_json_argument,
     add_scenario_argument,
+    controller_config_for,
     finite_float,
+    load_scenario_arg,
     with_empty_platform_note,
 )
+from antenna_drake.cli.outputs import claim_output_file
+from antenna_drake.config.controllers import controller_name_of, controller_names
+from antenna_drake.loop_analysis import linear_model as lm
+from antenna_drake.loop_analysis.linear_model import FORMATS, load
+from antenna_drake.loop_analysis.loop_transfer import parse_loop_break
 
 NAME = "linearize"
 HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with --closed-loop, of the sampled loop at "
@@ -23,9 +31,6 @@ HELP = ("write the linear state-space model (A, B, C, D) of the plant or, with -
 
 
 def add_arguments(parser):
-    from antenna_drake.config.controllers import controller_names
-    from antenna_drake.loop_analysis.linear_model import FORMATS
-
     add_scenario_argument(parser)
     for a in ("roll", "pitch", "yaw"):
         parser.add_argument(f"--{a}-deg", type=finite_float(f"--{a}-deg", -90.0, 90.0), default=0.0,
@@ -53,8 +58,6 @@ def add_arguments(parser):
 def _loop_break(text: str) -> str:
     import argparse
 
-    from antenna_drake.loop_analysis.loop_transfer import parse_loop_break
-
     try:
         leg = parse_loop_break(text)
     except ValueError as e:
@@ -64,8 +67,6 @@ def _loop_break(text: str) -> str:
 
 def _check_replaceable(path) -> None:
     """An existing --out must be a model this command wrote (its description says so)."""
-    from antenna_drake.loop_analysis.linear_model import load
-
     try:
         desc = str(load(path).get("description", ""))
     except Exception:  # noqa: BLE001 - any unreadable file is not ours
@@ -78,11 +79,6 @@ def _check_replaceable(path) -> None:
 def run(args) -> CommandResult:
     import numpy as np
 
-    from antenna_drake import kinematics as kin
-    from antenna_drake.cli.common import controller_config_for, load_scenario_arg
-    from antenna_drake.cli.outputs import claim_output_file
-    from antenna_drake.config.controllers import controller_name_of
-    from antenna_drake.loop_analysis import linear_model as lm
 
     out = claim_output_file(args.out, force=args.force, suffixes=lm.FORMATS, marker=None)
     if out.exists():

@@ -15,7 +15,22 @@ import json
 import sys
 from pathlib import Path
 
-from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument, add_scenario_argument, finite_float
+from antenna_drake.cli.common import (
+    CommandResult,
+    UsageError,
+    add_json_argument,
+    add_scenario_argument,
+    finite_float,
+    load_scenario_arg,
+)
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.wind import WindConfig
+from antenna_drake.io import check_output_dir, staged_output_dir
+from antenna_drake.orbits.passes import NEXT_PASS_SEARCH_S, find_passes, next_pass
+from antenna_drake.orbits.tle import TleError, check_epoch_age, load_tle_file
+from antenna_drake.orbits.topocentric import Site, parse_utc
+from antenna_drake.orbits.tracking import TrackSetup, fly, pass_track, path_of
+from antenna_drake.pointing import PAPER_POINTING_REQUIREMENT_DEG, half_power_beamwidth_deg
 
 NAME = "track"
 HELP = ("follow a satellite from a TLE over a site: passes, the part inside the workspace flown closed loop "
@@ -56,8 +71,6 @@ def add_arguments(parser):
 
 
 def parse_site(text: str):
-    from antenna_drake.orbits.topocentric import Site
-
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 3:
         raise UsageError(f"--site '{text}' must be LAT,LON,HEIGHT_M (three numbers, e.g. 35.0,139.0,200)")
@@ -73,9 +86,6 @@ def parse_site(text: str):
 
 def _inputs(args):
     """Everything checked before any work: (tle, site, t0, epoch age, scenario, window)."""
-    from antenna_drake.cli.common import load_scenario_arg
-    from antenna_drake.orbits.tle import TleError, check_epoch_age, load_tle_file
-    from antenna_drake.orbits.topocentric import parse_utc
 
     site = parse_site(args.site)
     try:
@@ -96,8 +106,6 @@ def _inputs(args):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.io import check_output_dir
-
     check_output_dir(args.out, args.force)
     tle, site, t0, age, scenario = _inputs(args)
     warnings = []
@@ -106,7 +114,6 @@ def run(args) -> CommandResult:
                         f"{age.warn_days:g} days): SGP4's position error grows with the age")
     for w in warnings:
         print(f"antenna-drake track: warning: {w}", file=sys.stderr, flush=True)
-    from antenna_drake.orbits.passes import NEXT_PASS_SEARCH_S, find_passes, next_pass
 
     if args.duration_s is not None:
         passes = find_passes(tle, site, t0, args.duration_s)
@@ -116,13 +123,10 @@ def run(args) -> CommandResult:
             raise UsageError(f"{tle.name} stays above the horizon for the whole {NEXT_PASS_SEARCH_S / 86400:g}-day "
                              "search after --start: give --duration-s")
         passes = [] if p is None else [p]
-    from antenna_drake.orbits.tracking import TrackSetup, fly, pass_track, path_of
 
     setup = TrackSetup(args.base_tilt_deg, args.base_tilt_azimuth_deg, model=args.model, max_flown_s=args.max_flown_s)
     geometry = scenario.geometry()
     tracks = [pass_track(tle, site, p, geometry, setup) for p in passes]
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.wind import WindConfig
 
     config = SimulationConfig(wind=WindConfig(mean_speed_m_s=args.wind_speed_m_s))
     for k, tr in enumerate(tracks):
@@ -131,7 +135,6 @@ def run(args) -> CommandResult:
             config.duration_s = path.move_duration_s
             tr.flown = fly(scenario, path, config, args.model)
     data = _summary(args, tle, site, t0, age, tracks, warnings)
-    from antenna_drake.io import staged_output_dir
 
     out = Path(args.out).absolute()
     data["output_dir"] = str(out)
@@ -142,8 +145,6 @@ def run(args) -> CommandResult:
 
 def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
     import numpy as np
-
-    from antenna_drake.pointing import PAPER_POINTING_REQUIREMENT_DEG, half_power_beamwidth_deg
 
     if args.frequency_ghz is not None:
         bw = half_power_beamwidth_deg(args.frequency_ghz * 1e9, args.dish_diameter_m)

@@ -70,9 +70,9 @@ def inside_counts(prediction) -> dict:
 
 def identifiability_table(opt) -> Table:
     """The calibrated payload and the assumed geometry: their spread before and after Table 3 (linear-Gaussian)."""
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.config.uncertainty import load_uncertainty
     from antenna_drake.paper.predictions import config_for_study, default_uncertainty_path, scenario_covariance
-    from antenna_drake.scenario import load_scenario
     from antenna_drake.uncertainty.inputs import build_input_model
 
     cfg = config_for_study(load_uncertainty(default_uncertainty_path()), {})
@@ -167,9 +167,9 @@ def study_uncertainty(opt) -> Section:
     ]
     groups3 = [(f"{pos}, {k}", [(f"f{j}", f"table3.{pos}.{k}.f{j}") for j in range(1, 6)])
                for pos in ("initial", "roll20") for k in stiff]
+    from antenna_drake.config.scenario import load_scenario
     from antenna_drake.paper.forces import SHIPPED
     from antenna_drake.paper.values import TABLE2_LOAD_KG
-    from antenna_drake.scenario import load_scenario
 
     m0 = float(load_scenario(SHIPPED.scenario).payload.mass_kg)  # the 'no load' case carries the modal payload
     carried = {"no_load": f"no load ({m0 / 1e3:.4g} t on the platform)",

@@ -20,7 +20,8 @@ def _load(result) -> str:
 
 
 def plot_tracking_error(result, ax=None):
-    """Roll, pitch and yaw tracking errors (deg) and position error (mm) against time. Returns the figure.
+    """Roll, pitch and yaw tracking errors and the boresight error (deg), position error (mm) against time.
+    Returns the figure.
 
     ``result`` is a :class:`~antenna_drake.control.simulate.SimulationResult`
     (``logs`` with ``time_s``, ``rpy_error_rad``, ``position_error_m``);
@@ -40,6 +41,8 @@ def plot_tracking_error(result, ax=None):
     e = np.degrees(logs["rpy_error_rad"])
     for i, lab in enumerate(("roll", "pitch", "yaw (azimuth)")):
         a1.plot(t, e[:, i], label=lab)
+    if "boresight_error_rad" in logs:  # what the beam sees: the angle between commanded and actual dish axis
+        a1.plot(t, np.degrees(logs["boresight_error_rad"]), color="k", lw=1.4, label="boresight")
     a1.set_ylabel("rotation error, deg")
     load = _load(result)
     a1.set_title(f"{result.scenario_name}{', ' + load if load else ''} / {result.maneuver.name}: tracking error "
@@ -110,7 +113,8 @@ def plot_tracking_errors_side_by_side(results, titles):
 
 
 def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
-    """Roll, pitch and yaw pointing errors (deg) of several runs in columns. Returns the figure.
+    """Roll, pitch and yaw pointing errors and the boresight error (deg) of several runs in columns. Returns the
+    figure.
 
     ``signals``: objects with ``time_s`` (N,) and ``rpy_error_rad`` (N, 3)
     (:class:`~antenna_drake.loop_analysis.runs.RunSignals`); ``bound_deg`` draws +- the requirement in every panel.
@@ -124,10 +128,13 @@ def plot_pointing_errors(signals, titles, bound_deg: float | None = None):
         e = np.degrees(r.rpy_error_rad)
         for i, lab in enumerate(("roll", "pitch", "yaw (azimuth)")):
             ax.plot(r.time_s, e[:, i], label=lab, lw=1.0)
+        if getattr(r, "desired_pose", None) is not None:  # the boresight error (small-angle, along the command)
+            ax.plot(r.time_s, np.linalg.norm(r.boresight_vectors_deg(), axis=1), color="k", lw=1.3,
+                    label="boresight")
         if bound_deg is not None:
             ax.axhline(bound_deg, color="k", ls="--", lw=0.8, label=f"requirement +-{bound_deg:g} deg")
             ax.axhline(-bound_deg, color="k", ls="--", lw=0.8)
-            top = max(1.15 * bound_deg, 1.1 * float(np.nanmax(np.abs(e))))
+            top = max(1.15 * bound_deg, 1.1 * max(abs(v) for ln in ax.get_lines() for v in ln.get_ydata()))
             ax.set_ylim(-top, top)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("time, s")
