@@ -15,6 +15,7 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
     whole_number,
+    with_empty_platform_note,
 )
 from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, write_output_file
 from antenna_drake.config.controllers import controller_name_of, controller_names
@@ -221,4 +222,4 @@ def run(args) -> CommandResult:
     ]
     if files:
         lines.append(f"wrote {next(iter(files.values()))}")
-    return CommandResult(data, "\n".join(lines))
+    return with_empty_platform_note(CommandResult(data, "\n".join(lines)), NAME, scenario)
