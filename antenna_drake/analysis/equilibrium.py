@@ -345,12 +345,9 @@ def solve_equilibrium(
 
 
 def _lu(A):
-    import scipy.linalg
-
-    return scipy.linalg.lu_factor(A)
+    """The inverse of the (small, fixed) Newton matrix: one factorisation reused by every iteration (numpy only)."""
+    return np.linalg.inv(A)
 
 
 def _lu_solve(lu, b):
-    import scipy.linalg
-
-    return scipy.linalg.lu_solve(lu, b)
+    return lu @ b

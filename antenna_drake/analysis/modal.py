@@ -369,10 +369,10 @@ class ModalAnalyser:
         return M_r, K_r, c * J.T @ J, f, J, residual
 
     def _rigid_loop(self, X, k, check_workspace=True) -> ModalResult:
-        import scipy.linalg
+        from antenna_drake.analysis.reduced import generalized_eigh
 
         M_r, K_r, D_r, f, J, residual = self.rigid_loop_matrices(X, k, check_workspace=check_workspace)
-        w2, Phi = scipy.linalg.eigh(K_r, M_r)
+        w2, Phi = generalized_eigh(K_r, M_r)
         omega = np.sqrt(np.maximum(w2, 0.0))
         shapes, part, labels = normalise_shapes(Phi, self.geometry.characteristic_length_m)
         zeta = _damping_ratios(M_r, K_r, D_r, omega)

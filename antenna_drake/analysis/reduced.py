@@ -53,6 +53,17 @@ class ReducedModel:
     mode_shapes: np.ndarray
 
 
+def generalized_eigh(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(w2 ascending, Phi) of ``K Phi = M Phi diag(w2)`` for symmetric K and positive definite M, ``Phi^T M Phi = I``.
+
+    numpy only (Cholesky reduction to a standard symmetric problem), the result of ``scipy.linalg.eigh(K, M)``.
+    """
+    L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    C = L_inv @ K @ L_inv.T
+    w2, V = np.linalg.eigh(0.5 * (C + C.T))
+    return w2, L_inv.T @ V
+
+
 def rigid_body_mass_matrix(mass_kg: float, I_com_W: np.ndarray, p_CoBcm_W: np.ndarray) -> np.ndarray:
     """6x6 spatial inertia about C for twist [v_C, w] (world coordinates).
 
@@ -116,7 +127,5 @@ def reduced_model(scenario, X, leg_stiffness=None, lumping: str = "kinetic") -> 
     if lumping == "kinetic":
         M_B, T = leg_lumped_masses(scenario, X, ik)
         M += np.einsum("kji,kjl,klm->im", T, M_B, T)
-    import scipy.linalg
-
-    w2, Phi = scipy.linalg.eigh(K, M)
+    w2, Phi = generalized_eigh(K, M)
     return ReducedModel(M=M, K=K, frequencies_hz=np.sqrt(np.maximum(w2, 0)) / (2 * np.pi), mode_shapes=Phi)

@@ -59,12 +59,11 @@ def closure_frequency_error(scenario, bushing_stiffness_n_per_m: float) -> np.nd
     ``M_Bi`` the leg's kinetic lumping at B_i and ``x_Bi`` the motion of B_i
     (:func:`antenna_drake.analysis.reduced.reduced_model`, initial position). Inversely proportional to k_b.
     """
-    import scipy.linalg
-
     from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
 
     red = reduced_model(scenario, scenario.home_pose)
-    w2, Phi = scipy.linalg.eigh(red.K, red.M)
+    w2, Phi = red.frequencies_hz, red.mode_shapes
+    w2 = (2 * np.pi * w2) ** 2
     M_B, T = leg_lumped_masses(scenario, scenario.home_pose)  # (6, 3, 3), (6, 3, 6)
     f_B = np.einsum("kij,kjl,lm->mki", M_B, T, Phi)  # (mode, leg, 3): M_Bi x_Bi per unit modal amplitude
     num = np.einsum("mki,mki->m", f_B, f_B)
