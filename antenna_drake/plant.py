@@ -56,6 +56,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from antenna_drake import kinematics as kin
 from antenna_drake import sdf_model
+from antenna_drake.rotations import angular_velocity_matrix, rpy_to_rotation_one
 from antenna_drake.scenario import Scenario, ScenarioError, inertia_matrix
 
 
@@ -106,6 +107,9 @@ class AntennaPlant:
         self.universal_v_index = np.array([[j.velocity_start(), j.velocity_start() + 1] for j in self.universal_joints])
         #: v indices where the actuator forces act (actuator_i, or leg_i with locked actuators).
         self.actuated_v_index = self.actuator_v_index if self.series_elastic else self.leg_v_index
+        self._nq = self.plant.num_positions()
+        self._p_PB_T = np.ascontiguousarray(np.asarray(self.geometry.p_PB, float).T)
+        self._p_WA_T = np.ascontiguousarray(np.asarray(self.geometry.p_WA, float).T)
 
     @property
     def actuation_matrix(self) -> np.ndarray:
@@ -127,6 +131,61 @@ class AntennaPlant:
         if not self.series_elastic:
             return self.leg_lengths_from_q(q)
         return self.home_lengths_m + q[..., self.actuator_q_index]
+
+    def spring_deflections_from_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(extension (..., 6) m, its rate (..., 6) m/s) of each series-elastic leg spring, from plant states x.
+
+        The spring joins the nut to B_i, so its extension is the leg length |p_WB - p_WA| (from the platform
+        pose) minus the home length and the nut's travel, and its rate ``s . v_B - v_nut``; ``q(leg_i)``
+        differs from it by the bushing's axial deflection. Vectorised over samples.
+        """
+        x = np.asarray(x, float)
+        nq = self.plant.num_positions()
+        q, v = x[..., :nq], x[..., nq:]
+        X = q[..., self.platform_q_index]
+        V = v[..., self.platform_v_index]
+        g = self.geometry
+        R = kin.rpy_to_rotation(X[..., 3:])
+        r = np.einsum("...ij,kj->...ki", R, g.p_PB)  # (..., 6, 3) p_CB in world
+        d = X[..., None, :3] + r - g.p_WA
+        l = np.linalg.norm(d, axis=-1)
+        s = d / l[..., None]
+        v_B = V[..., None, :3] + np.cross(V[..., None, 3:], r)
+        rate = np.einsum("...ki,...ki->...k", s, v_B) - v[..., self.actuator_v_index]
+        return l - self.home_lengths_m - q[..., self.actuator_q_index], rate
+
+    def spring_deflection_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`spring_deflections_from_state` for one state x (sequence of nq + nv floats), small numpy ops."""
+        x = np.asarray(x, float)
+        nq = self._nq
+        X = x[self.platform_q_index]
+        V = x[nq + self.platform_v_index]
+        R = np.array(rpy_to_rotation_one(X[3], X[4], X[5])).reshape(3, 3)
+        r = R @ self._p_PB_T  # (3, 6)
+        d = r + (X[:3, None] - self._p_WA_T)
+        l = np.sqrt((d * d).sum(axis=0))
+        w = V[3:]
+        wxr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
+        rate = ((V[:3, None] + wxr) * d).sum(axis=0) / l - x[nq + self.actuator_v_index]
+        return l - self.home_lengths_m - x[self.actuator_q_index], rate
+
+    def spring_deflection_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(C_q, C_v), each (6, nq + nv): the spring extensions ``~ C_q dx`` and their rates ``~ C_v dx`` about a
+        state at rest (v = 0), from the leg Jacobian (``ldot = J V``) and its pose form ``dl/dX``."""
+        x = np.asarray(x, float)
+        nq = self._nq
+        X = x[self.platform_q_index]
+        J = kin.jacobian(self.geometry, X)
+        E = angular_velocity_matrix(X[3:])
+        A = J.copy()
+        A[:, 3:] = J[:, 3:] @ E
+        n = x.size
+        Cq, Cv = np.zeros((6, n)), np.zeros((6, n))
+        Cq[:, self.platform_q_index] = A
+        Cq[np.arange(6), self.actuator_q_index] -= 1.0
+        Cv[:, nq + self.platform_v_index] = J
+        Cv[np.arange(6), nq + self.actuator_v_index] -= 1.0
+        return Cq, Cv
 
     # -- state from the project's coordinates -----------------------------
     def assembled_positions(self, X: np.ndarray, spring_deflection_m: np.ndarray | None = None) -> np.ndarray:

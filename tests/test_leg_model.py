@@ -177,3 +177,54 @@ def test_spring_joins_nut_and_platform_and_the_bushing_carries_only_the_leg():
     axial = np.einsum("ij,ij->i", eq.bushing_deflections_m, s_W) * ps.bushing.force_stiffness_n_per_m
     m_u, g = ps.upper_link.mass_kg, 9.81
     np.testing.assert_allclose(np.abs(axial), m_u * g * np.abs(s_W[:, 2]), rtol=0.05)
+
+
+def test_spring_extension_from_the_state_against_the_force_element_and_its_linearization(rng):
+    """AntennaPlant's spring extension and rate (what the load cells read) against the LinearSpringDamper's own
+    length and a finite difference of it, at a moving, tilted state; and its Jacobian at rest."""
+    s = load_scenario("paper_calibrated")
+    ps, _ = _closed_loop_plant(s)
+    ap = build_plant(ps, series_elastic=True)
+    p = ap.plant
+    ctx = p.CreateDefaultContext()
+    X = s.home_pose + np.r_[0.01, -0.02, 0.03, np.radians([8.0, -5.0, 12.0])]
+    V = rng.normal(size=6) * np.r_[0.1, 0.1, 0.1, 0.3, 0.3, 0.3]
+    ap.set_pose(ctx, X, V, spring_deflection_m=rng.normal(size=6) * 1e-4)
+    v = p.GetVelocities(ctx)
+    v[ap.actuator_v_index] += 0.05 * rng.normal(size=6)  # the nuts slip against the legs: the springs move
+    p.SetVelocities(ctx, v)
+    x = p.GetPositionsAndVelocities(ctx)
+
+    def lengths(context):
+        out = []
+        for sp in ap.leg_springs:
+            p_P = sp.bodyA().body_frame().CalcPoseInWorld(context).multiply(sp.p_AP())
+            p_Q = sp.bodyB().body_frame().CalcPoseInWorld(context).multiply(sp.p_BQ())
+            out.append(np.linalg.norm(p_Q - p_P) - sp.free_length())
+        return np.array(out)
+
+    d, rate = ap.spring_deflection_one(x)
+    np.testing.assert_allclose(d, lengths(ctx), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ap.spring_deflections_from_state(x[None])[0][0], d, rtol=0, atol=1e-15)
+    h = 1e-7
+    c2 = p.CreateDefaultContext()
+    nq = p.num_positions()
+    qdot = p.MapVelocityToQDot(ctx, x[nq:])
+    p.SetPositions(c2, x[:nq] + h * qdot)
+    d_plus = lengths(c2)
+    p.SetPositions(c2, x[:nq] - h * qdot)
+    assert np.min(np.abs(rate)) > 1e-3
+    np.testing.assert_allclose(rate, (d_plus - lengths(c2)) / (2 * h), rtol=1e-6, atol=1e-8)
+    # the Jacobian at rest: a small platform displacement and nut travel
+    ap.set_pose(ctx, X)
+    x0 = p.GetPositionsAndVelocities(ctx)
+    Cq, Cv = ap.spring_deflection_jacobian(x0)
+    dx = np.zeros_like(x0)
+    dx[ap.platform_q_index] = 1e-6 * rng.normal(size=6)
+    dx[ap.actuator_q_index] = 1e-6 * rng.normal(size=6)
+    dx[nq + ap.platform_v_index] = rng.normal(size=6)
+    dx[nq + ap.actuator_v_index] = rng.normal(size=6)
+    d1, r1 = ap.spring_deflection_one(x0 + dx)
+    d0, _ = ap.spring_deflection_one(x0)
+    np.testing.assert_allclose(d1 - d0, Cq @ dx, rtol=1e-4, atol=1e-12)
+    np.testing.assert_allclose(r1, Cv @ dx, rtol=1e-4, atol=1e-9)

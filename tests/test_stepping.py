@@ -157,3 +157,53 @@ def test_reference_mode_tracks_like_the_implicit_third_order_scheme():
     assert peak > 1e-4  # the move has started: the comparison is not of noise
     assert np.max(np.abs(a - b)) < 0.05 * peak
     assert math.isclose(np.max(np.abs(a)), peak, rel_tol=0.02)
+
+
+def test_no_python_runs_inside_a_derivative_evaluation():
+    """The closed loop's continuous dynamics (plant, drives, friction) are all C++: evaluating the diagram's
+    derivatives calls no Python function of the project, whatever the state (controller, sensors, wind and
+    health are sampled systems, evaluated once per their period)."""
+    import sys
+
+    from antenna_drake.control.wind import WindConfig
+
+    s = load_scenario("paper_calibrated")
+    ps, _ = with_closed_loop_bushing(s)
+    ps, _ = with_structural_damping(ps, 0.02)
+    cl = build_closed_loop(ps, get_maneuver("paper"), wind=WindConfig(mean_speed_m_s=10.0), health=HealthLimits())
+    ctx = cl.diagram.CreateDefaultContext()
+    cl.initialize(ctx)
+    x0 = ctx.get_continuous_state_vector().CopyToVector()
+    der = cl.diagram.AllocateTimeDerivatives()
+    calls = []
+
+    def profile(frame, event, arg):
+        if event == "call" and "antenna_drake" in frame.f_code.co_filename:
+            calls.append(frame.f_code.co_name)
+
+    rng = np.random.default_rng(5)
+    sys.setprofile(profile)
+    try:
+        for _ in range(20):
+            ctx.SetContinuousState(x0 + 1e-7 * rng.standard_normal(x0.size))
+            cl.diagram.CalcTimeDerivatives(ctx, der)
+    finally:
+        sys.setprofile(None)
+    assert calls == []
+    # and a short run updates each sampled system once per its period, not per integrator step
+    counts = {}
+    import antenna_drake.control.controllers.base as base
+
+    orig = base.SampledController._do_update
+
+    def counted(self, *a, **k):
+        counts["controller"] = counts.get("controller", 0) + 1
+        return orig(self, *a, **k)
+
+    base.SampledController._do_update = counted
+    try:
+        r = simulate_closed_loop(s, "paper", SimulationConfig(duration_s=0.02))
+    finally:
+        base.SampledController._do_update = orig
+    steps = r.integrator_statistics["num_derivative_evaluations"]
+    assert steps >= 2 * 20 and counts["controller"] <= 21 + 1

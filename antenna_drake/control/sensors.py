@@ -245,9 +245,13 @@ class SensorSuite(LeafSystem):
             return None
         home = [float(h) for h in self._enc_home]
         i_act = [int(i) for i in self._i_actuator]
-        i_q, i_v = [int(i) for i in self._i_spring_q], [int(i) for i in self._i_spring_v]
         nk, c = -self._k, self._c
         parts = [("e" if f == self._measure_encoders else "l") for f in fns]
+        spring = self._ap.spring_deflection_one
+
+        def forces(x: list) -> list:  # = -k (spring extension) - c (its rate), the spring from nut to B_i
+            d, rate = spring(x)
+            return (nk * d - c * rate).tolist()
         if self._errors is not None:
             se, sl = self._s_enc, self._s_lc
 
@@ -257,7 +261,7 @@ class SensorSuite(LeafSystem):
                     if part == "e":
                         out += [h + se * x[i] for h, i in zip(home, i_act)]
                     else:
-                        out += [sl * (nk * x[i] - c * x[j]) for i, j in zip(i_q, i_v)]
+                        out += [sl * f for f in forces(x)]
                 return out
             return measure_with_errors
 
@@ -266,8 +270,8 @@ class SensorSuite(LeafSystem):
             for part in parts:
                 if part == "e":  # = home_lengths_m + x[actuator]
                     out += [h + x[i] for h, i in zip(home, i_act)]
-                else:  # = -k x[spring q] - c x[spring v]
-                    out += [nk * x[i] - c * x[j] for i, j in zip(i_q, i_v)]
+                else:
+                    out += forces(x)
             return out
         return measure
 
@@ -290,7 +294,8 @@ class SensorSuite(LeafSystem):
     def _measure_load_cells(self, x, context):
         if not self._ap.series_elastic:
             return self._s_lc * np.asarray(self._force.Eval(context), float)
-        return self._s_lc * (-self._k * x[self._i_spring_q] - self._c * x[self._i_spring_v])
+        d, rate = self._ap.spring_deflection_one(x)  # the spring joins the nut to B_i
+        return self._s_lc * (-self._k * d - self._c * rate)
 
     def _measure_attitude(self, x, context):
         X = x[self._ap.platform_q_index]

@@ -116,7 +116,7 @@ def derive_signals(ap, t: np.ndarray, state: np.ndarray, desired_pose: np.ndarra
     }
     if ap.series_elastic:
         out["motor_lengths_m"] = ap.motor_lengths_from_q(q)
-        out["spring_deflection_m"] = q[:, ap.leg_q_index]
+        out["spring_deflection_m"] = ap.spring_deflections_from_state(state)[0]  # nut to B_i
         out["actuator_speed_m_s"] = v[:, ap.actuator_v_index]
     return out
 

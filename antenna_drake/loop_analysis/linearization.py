@@ -44,8 +44,7 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     s = ap.scenario
     se = ap.series_elastic
     b = DiagramBuilder()
-    p_ap = build_plant(s, b, series_elastic=se, leg_springs=True,
-                       bushing_compensation=ap.spring_stiffness_n_per_m != s.legs.stiffness_n_per_m)
+    p_ap = build_plant(s, b, series_elastic=se, leg_springs=True)
     plant = p_ap.plant
     nq, nv = plant.num_positions(), plant.num_velocities()
     demux = b.AddSystem(Demultiplexer([_N, 6]))
@@ -68,9 +67,14 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     C = np.zeros((24, nq + nv))
     S = lambda idx: selection_matrix(idx, nq + nv)  # noqa: E731
     C[:6] = S(p_ap.actuator_q_index) if se else S(p_ap.leg_q_index)
-    C[6:12] = -k_s * S(p_ap.leg_q_index) - c * S(nq + p_ap.leg_v_index)
+    if se:  # the spring joins the nut to B_i: its extension and rate from the platform pose and the nut
+        Cq, Cv = p_ap.spring_deflection_jacobian(np.r_[positions, velocities])
+        C[6:12] = -k_s * Cq - c * Cv
+        C[18:24] = Cq + S(p_ap.actuator_q_index)  # the leg length, joint centre to joint centre
+    else:
+        C[6:12] = -k_s * S(p_ap.leg_q_index) - c * S(nq + p_ap.leg_v_index)
+        C[18:24] = S(p_ap.leg_q_index)
     C[12:18] = S(p_ap.platform_q_index)
-    C[18:24] = S(p_ap.leg_q_index) + (S(p_ap.actuator_q_index) if se else 0.0)
     out = b.AddSystem(MatrixGain(C))
     b.Connect(plant.get_state_output_port(), out.get_input_port())
     b.ExportInput(demux.get_input_port(), "forces_and_wrench")
