@@ -42,6 +42,8 @@ import sys
 import threading
 import traceback
 
+from antenna_drake.signals import HeldExtensionImports
+
 EXIT_INTERNAL_ERROR = 1
 EXIT_USAGE = 2
 EXIT_FAILED = 3
@@ -77,7 +79,6 @@ class Guard:
         self.finished = False
         self.completed = False  # set once the command's outputs are written and its result printed
         self._previous: dict = {}
-        from antenna_drake.signals import HeldExtensionImports
 
         self._imports = HeldExtensionImports()
 
