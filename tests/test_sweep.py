@@ -471,7 +471,7 @@ def test_a_metric_defined_here_runs_through_the_public_api_once_registered(tmp_p
     out = tmp_path / "cli.csv"
     assert main(["sweep", "--grid", "roll_deg=0:12:3", "--metrics", "leg_spread", "--out", str(out),
                  "--no-progress"]) == 0
-    assert out.read_text().splitlines()[0].endswith(",leg_spread_mm")
+    assert out.read_text().splitlines()[0].endswith(",leg_spread_mm,within_limits")  # the limit column stays last
     from antenna_drake.cli import make_parser
 
     with pytest.raises(SystemExit):

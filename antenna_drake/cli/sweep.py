@@ -71,7 +71,7 @@ def _epilog() -> str:
 
     metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in sw.METRICS.items())  # as registered now (plug-ins too)
     limits = textwrap.fill(
-        "within_limits (the column after reason): 1 where an ok sample keeps every limit its metrics check (leg "
+        "within_limits (the last column): 1 where an ok sample keeps every limit its metrics check (leg "
         "lengths, the static and dynamic force maxima and the closed loop's force against the drive's peak force, its "
         "nut speed against actuator.speed_limit_m_s), 0 beyond one; the JSON counts them (samples_beyond_limits).",
         width=100)

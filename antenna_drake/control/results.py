@@ -26,8 +26,6 @@ _LABELS = {
     "platform_pose": ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"],
     "position_error_m": ["ex_m", "ey_m", "ez_m"],
     "rpy_error_rad": ["e_roll_rad", "e_pitch_rad", "e_yaw_rad"],
-    "boresight_error_rad": ["boresight_error_rad"],
-    "polarization_error_rad": ["polarization_error_rad"],
     "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(N)],
     "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(N)],
     "commanded_forces_n": [f"leg{i + 1}_command_n" for i in range(N)],
@@ -38,6 +36,9 @@ _LABELS = {
     "actuator_speed_m_s": [f"leg{i + 1}_nut_speed_m_s" for i in range(N)],
     "spring_deflection_m": [f"leg{i + 1}_spring_m" for i in range(N)],
     "wind_wrench": ["wind_fx_n", "wind_fy_n", "wind_fz_n", "wind_nx_n_m", "wind_ny_n_m", "wind_nz_n_m"],
+    # last, so that the columns before keep their places
+    "boresight_error_rad": ["boresight_error_rad"],
+    "polarization_error_rad": ["polarization_error_rad"],
 }
 
 

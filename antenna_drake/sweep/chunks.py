@@ -61,18 +61,18 @@ class ChunkResult:
     build_time_s: float = 0.0  # time spent building them (s), part of compute_time_s
 
 
-#: The column after ``reason``: 1 where every limit a metric declares (:attr:`Metric.limits`) holds, 0 where a sample is
+#: The last column: 1 where every limit a metric declares (:attr:`Metric.limits`) holds, 0 where a sample is
 #: beyond one, empty (NaN) where the sample is not ``ok``.
 WITHIN_LIMITS = "within_limits"
 
 
 def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]:
-    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, ``within_limits``, the metric
-    columns."""
-    cols = ["sample_index", *names, "status", "reason", WITHIN_LIMITS]
+    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, the metric columns and last
+    ``within_limits`` (after the columns it judges, so that they keep their places)."""
+    cols = ["sample_index", *names, "status", "reason"]
     for m in metrics:
         cols.extend(m.columns)
-    return cols
+    return [*cols, WITHIN_LIMITS]
 
 
 def _field(scenario: Scenario, path: str) -> float:
@@ -149,7 +149,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     names = list(task.names)
     n = task.rows.shape[0]
     cols = result_columns(names, task.metrics)
-    metric_cols = cols[len(names) + 4:]
+    metric_cols = cols[len(names) + 3:-1]
     values = {c: np.full(n, np.nan) for c in metric_cols}
     status = np.array(["ok"] * n, dtype=object)
     reason = np.array([""] * n, dtype=object)
@@ -199,7 +199,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     w = csv.writer(buf, lineterminator="\n")
     for i in range(n):
         w.writerow([_fmt(int(task.sample_index[i])), *[_fmt(x) for x in task.rows[i]], status[i], reason[i],
-                    _fmt(inside[i]), *[_fmt(values[c][i]) for c in metric_cols]])
+                    *[_fmt(values[c][i]) for c in metric_cols], _fmt(inside[i])])
     counts = {s: int(np.sum(status == s)) for s in STATUSES}
     counts["beyond_limits"] = int(np.sum(inside == 0.0))
     return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0,
