@@ -12,7 +12,9 @@ Two sources, the same table (:class:`SizingResult`, :func:`SizingResult.legs`):
   and the leg lengths.
 
 Per leg: ``peak_force_n`` (max |F|), ``rms_force_n``, ``min_force_n`` / ``max_force_n`` (signed, positive
-extends the leg) and ``tension`` (``min_force_n < 0``: the leg pulls at some time), ``peak_speed_m_s``,
+extends the leg) and ``tension`` (the leg pulls at some time: ``min_force_n < 0``; in a closed-loop log with the
+leg springs' deflections, the spring force ``-k d - c d'`` below 0, since the logged nut force also carries the
+rotor's reflected inertia and goes negative while the drive brakes), ``peak_speed_m_s``,
 ``stroke_min_m`` / ``stroke_max_m`` (leg length, joint centre to joint centre), ``peak_power_w`` and
 ``rms_power_w`` of the mechanical power ``P = F v`` delivered at the leg (negative while the leg brakes),
 ``motor_peak_torque_n_m`` and ``motor_peak_speed_rpm`` from the screw lead and gearing
@@ -38,6 +40,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import stat
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,6 +53,7 @@ from antenna_drake import kinematics as kin
 from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.config.maneuver import get_maneuver
 from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_from_yaml_string
+from antenna_drake.config.validation import ConfigError
 from antenna_drake.control.trajectory import evaluate_maneuver
 from antenna_drake.loads import add_load, block_load, replace_payload_mass
 
@@ -204,6 +210,9 @@ class SizingResult:
     length_m: np.ndarray
     motor_torque_n_m: np.ndarray
     note: str = ""
+    # The leg (spring) force where it differs from force_n, N (N, 6): a closed-loop log's nut force also carries
+    # the rotor's reflected inertia, so the leg's tension is judged on this (None: on force_n).
+    leg_force_n: np.ndarray | None = None
 
     @property
     def power_w(self) -> np.ndarray:
@@ -242,7 +251,7 @@ class SizingResult:
                 "rms_force_n": float(np.sqrt(np.mean(F[:, i] ** 2))),
                 "min_force_n": float(F[:, i].min()),
                 "max_force_n": float(F[:, i].max()),
-                "tension": bool(F[:, i].min() < 0.0),
+                "tension": bool((F if self.leg_force_n is None else self.leg_force_n)[:, i].min() < 0.0),
                 "peak_speed_m_s": peak_v,
                 "stroke_min_m": float(L[:, i].min()),
                 "stroke_max_m": float(L[:, i].max()),
@@ -344,6 +353,12 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
     else:
         v = np.gradient(L, t, axis=0)
         speed_note = "leg length rate (ideal-force legs: no nut)"
+    leg_force = None
+    if "spring_deflection_m" in logs:  # the spring's force -k d - c d' (the nut force adds the rotor's inertia)
+        d = np.asarray(logs["spring_deflection_m"], float)
+        leg_force = -float(scenario.legs.stiffness_n_per_m) * d
+        if float(scenario.legs.damping_n_s_per_m) > 0.0:
+            leg_force -= float(scenario.legs.damping_n_s_per_m) * np.gradient(d, t, axis=0)
     lim = actuator_limits(scenario)
     smooth = float(scenario.actuator.coulomb_smoothing_speed_m_s)
     torque = (F + lim.coulomb_friction_n * np.clip(v / smooth, -1.0, 1.0)) / lim.transmission_rad_per_m
@@ -351,41 +366,73 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
     return SizingResult("closed_loop", what, scenario.name,
                         load or LoadDefinition("scenario", m0, m0, None, f"the run's own payload ({m0:g} kg)"),
                         lim, t, F, v, L, torque,
-                        f"closed-loop run: logged drive force at the nut (friction included), {speed_note}")
+                        f"closed-loop run: logged drive force at the nut (friction included), {speed_note}"
+                        + ("; tension from the leg springs" if leg_force is not None else ""), leg_force)
+
+
+def _regular(path: Path) -> bool:
+    """True for a regular file (following links); a FIFO, socket or device is never opened (its reader waits)."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        return False
+
+
+def _read_csv_logs(csv: Path) -> dict:
+    try:
+        lines = [ln for ln in csv.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        if not lines:
+            raise ValueError("the file is empty")
+        names = lines[0].split(",")
+        tab = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{csv}: cannot be read as a run's logs ({e})") from None
+    col = {n: tab[:, i] for i, n in enumerate(names) if i < tab.shape[1]}
+
+    def legs(fmt):
+        keys = [fmt.format(i + 1) for i in range(kin.NUM_LEGS)]
+        return np.stack([col[k] for k in keys], axis=1) if all(k in col for k in keys) else None
+
+    logs = {"time_s": col.get("time_s"), "actuator_forces_n": legs("leg{}_force_n"),
+            "leg_lengths_m": legs("leg{}_length_m"), "actuator_speed_m_s": legs("leg{}_nut_speed_m_s"),
+            "spring_deflection_m": legs("leg{}_spring_m")}
+    return {k: v for k, v in logs.items() if v is not None}
 
 
 def read_run_logs(folder: str | Path) -> dict:
     """The logs of a ``simulate`` output folder: ``closed_loop.npz``, else ``closed_loop.csv``.
 
-    Raises FileNotFoundError naming what is missing and ValueError for a file without the needed columns.
+    Raises FileNotFoundError naming what is missing and ConfigError (a ValueError) for a file that cannot be read,
+    lacks the needed arrays, has them in the wrong shape or holds non-finite values.
     """
     d = Path(folder)
     npz, csv = d / "closed_loop.npz", d / "closed_loop.csv"
-    if npz.is_file():
-        with np.load(npz, allow_pickle=False) as z:
-            logs = {k: z[k] for k in z.files}
-    elif csv.is_file():
-        lines = csv.read_text().splitlines()
-        lines = [ln for ln in lines if not ln.startswith("#")]
-        names = lines[0].split(",")
-        tab = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
-        col = {n: tab[:, i] for i, n in enumerate(names)}
-
-        def legs(fmt):
-            keys = [fmt.format(i + 1) for i in range(kin.NUM_LEGS)]
-            return np.stack([col[k] for k in keys], axis=1) if all(k in col for k in keys) else None
-
-        logs = {"time_s": col.get("time_s"), "actuator_forces_n": legs("leg{}_force_n"),
-                "leg_lengths_m": legs("leg{}_length_m")}
-        speed = legs("leg{}_nut_speed_m_s")
-        if speed is not None:
-            logs["actuator_speed_m_s"] = speed
-        logs = {k: v for k, v in logs.items() if v is not None}
+    if _regular(npz):
+        try:
+            with np.load(npz, allow_pickle=False) as z:
+                logs = {k: z[k] for k in z.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+            raise ConfigError(f"{npz}: cannot be read as a run's logs ({e})") from None
+        src = npz
+    elif _regular(csv):
+        logs, src = _read_csv_logs(csv), csv
     else:
         raise FileNotFoundError(f"{d}: no closed_loop.npz or closed_loop.csv (give a folder simulate wrote)")
     missing = [k for k in ("time_s", "actuator_forces_n", "leg_lengths_m") if k not in logs]
     if missing:
-        raise ValueError(f"{d}: the run's logs lack {', '.join(missing)}")
+        raise ConfigError(f"{src}: the run's logs lack {', '.join(missing)}")
+    n = np.asarray(logs["time_s"]).shape
+    for k in ("time_s", "actuator_forces_n", "leg_lengths_m", "actuator_speed_m_s", "spring_deflection_m"):
+        if k not in logs:
+            continue
+        a = np.asarray(logs[k])
+        want = n if k == "time_s" else (*n, kin.NUM_LEGS)
+        if a.shape != want or len(n) != 1:
+            raise ConfigError(f"{src}: {k} has shape {a.shape}, expected {want} (one row per logged sample)")
+        if not np.issubdtype(a.dtype, np.number) or not np.all(np.isfinite(a)):
+            raise ConfigError(f"{src}: {k} holds values that are not finite numbers")
+    if not np.all(np.diff(logs["time_s"]) > 0):
+        raise ConfigError(f"{src}: time_s is not strictly increasing (one row per logged sample, in time order)")
     return logs
 
 
@@ -395,10 +442,12 @@ def run_folder_scenario(folder: str | Path) -> Scenario:
 
     meta_path = Path(folder) / "metadata.json"
     try:
+        if not _regular(meta_path):
+            raise OSError("not a regular file")
         meta = json.loads(meta_path.read_text())
     except (OSError, ValueError) as e:
-        raise FileNotFoundError(f"{meta_path}: cannot be read ({e}); the run's scenario (its limits) is "
-                                f"recorded there") from None
+        raise ConfigError(f"{meta_path}: cannot be read ({e}); the run's scenario (its limits) is "
+                          f"recorded there") from None
     text = meta.get("scenario_yaml") if isinstance(meta, dict) else None
     if not isinstance(text, str):
         raise ScenarioError(f"{meta_path}: no scenario_yaml recorded")
@@ -412,9 +461,10 @@ def load_run_folder(folder: str | Path) -> SizingResult:
     scenario = run_folder_scenario(folder)
     logs = read_run_logs(folder)
     result = size_logs(scenario, logs, what=f"run {Path(folder)}")
+    summary = Path(folder) / "summary.json"
     try:
-        complete = json.loads((Path(folder) / "summary.json").read_text()).get("complete", True)
-    except (OSError, ValueError):
+        complete = json.loads(summary.read_text()).get("complete", True) if _regular(summary) else True
+    except (OSError, ValueError, AttributeError):
         complete = True
     if not complete:
         result.note += "; the run is INCOMPLETE (it stopped early): the sizing covers the logged part only"

@@ -242,7 +242,7 @@ def _seed(option: str):
 def resolve_run(args):
     """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
 
-    run = load_run_config(args.config) if args.config else RunConfig()
+    run = load_run_config(args.config) if args.config is not None else RunConfig()
     if args.scenario is not None:
         run.scenario = args.scenario
     if args.maneuver is not None:

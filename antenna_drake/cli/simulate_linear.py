@@ -3,7 +3,8 @@
 The model and what it leaves out: :mod:`antenna_drake.loop_analysis.linear_sim`. Writes ``linear_logs.npz``
 (time, desired and true pose, applied and commanded forces, actuator speeds, boresight error) and
 ``summary.json`` into ``--out`` (staged like every run). Options the linear model has no counterpart for
-(``--meshcat``, ``--exact-state``, ideal-force legs) exit 2 before any work.
+(``--meshcat``, ``--exact-state``, ideal-force legs, a model error, ``--plots``, ``--fast``, the health-check
+flags) exit 2 before any work.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ from antenna_drake.loop_analysis.linear_sim import simulate_linear
 from antenna_drake.pointing import boresight_errors_rad
 from antenna_drake.rotations import pose_error, rpy_equivalent_error, rpy_to_rotation
 
+#: Health-check flags of the Drake simulation (the linear mode has no health checks), (flag, argparse name).
+_HEALTH_FLAGS = (("--max-saturation-time-s", "max_saturation_time_s"),
+                 ("--max-bushing-deflection-m", "max_bushing_deflection_m"), ("--fk-tolerance-m", "fk_tolerance_m"))
+
 
 def check_linear_options(args, cfg, scenario) -> None:
     """Exit 2 for what the linear mode cannot do."""
@@ -29,6 +34,15 @@ def check_linear_options(args, cfg, scenario) -> None:
         raise UsageError("--exact-state belongs to the ideal-force model; --model linear needs series-elastic legs")
     if (cfg.leg_model or scenario.leg_model) != "series_elastic":
         raise UsageError("--model linear needs series-elastic legs (--leg-model series_elastic)")
+    if not cfg.model_error.is_exact():
+        raise UsageError("model_error (--model-error or the run file's model_error section) needs the Drake "
+                         "simulation; --model linear's controller has no model error (only --model-scale)")
+    for flag, given in (("--plots", cfg.plots), ("--fast", cfg.mode == "fast"),
+                        *((f, getattr(args, a, None) is not None) for f, a in _HEALTH_FLAGS),
+                        ("--no-fk-check", getattr(args, "no_fk_check", False))):
+        if given:
+            raise UsageError(f"{flag} belongs to the Drake simulation (plots, step rule, health checks); it has no "
+                             f"effect with --model linear")
 
 
 def run_linear(args, cfg, scenario, maneuver) -> CommandResult:

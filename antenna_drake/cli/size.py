@@ -66,7 +66,7 @@ def add_arguments(parser):
     parser.add_argument("--load-kg", type=finite_float("--load-kg", 0.0, 1e6), default=None, metavar="M",
                         help="REPLACE the scenario's payload mass by M kg, [0, 1e6] (its shape kept; a scenario "
                              "without payload gets the default block)")
-    parser.add_argument("--samples", type=whole_number("--samples", 2, 1_000_000), default=2001, metavar="N",
+    parser.add_argument("--samples", type=whole_number("--samples", 2, 1_000_000), default=None, metavar="N",
                         help="closed-form samples over the maneuver, [2, 1000000] (default 2001)")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="write sizing.json, sizing_legs.csv and the figures to DIR (new or empty unless --force)")
@@ -81,10 +81,11 @@ def _check_args(args) -> None:
         given = [f for f, v in (("--scenario", args.scenario), ("--set", args.overrides or None),
                                 ("--config", args.config), ("--maneuver", args.maneuver),
                                 ("--added-load-kg", args.added_load_kg), ("--load-kg", args.load_kg),
-                                ("--closed-loop", args.closed_loop or None)) if v is not None]
+                                ("--closed-loop", args.closed_loop or None), ("--samples", args.samples))
+                 if v is not None]
         if given:
-            raise UsageError(f"--run-dir sizes a finished run with its own scenario, load and motion; {given[0]} "
-                             f"cannot change it (give one of them)")
+            raise UsageError(f"--run-dir sizes a finished run with its own scenario, load and motion (sampled as "
+                             f"logged); {given[0]} cannot change it (give one of them)")
         d = Path(args.run_dir)
         if not d.is_dir():
             raise UsageError(f"--run-dir {d}: not a folder (give a folder simulate wrote)")
@@ -96,7 +97,7 @@ def _check_args(args) -> None:
 
 def _resolve_run(args):
     """(RunConfig, scenario as loaded, maneuver) of --config / --scenario / --maneuver."""
-    run = load_run_config(args.config) if args.config else RunConfig()
+    run = load_run_config(args.config) if args.config is not None else RunConfig()
     if args.scenario is not None:
         run.scenario = args.scenario
     if args.maneuver is not None:
@@ -147,7 +148,7 @@ def run(args) -> CommandResult:
         from antenna_drake.control.trajectory import check_maneuver_in_workspace
 
         check_maneuver_in_workspace(scenario.geometry(), maneuver)
-        results.append(sizing.size_maneuver(scenario, maneuver, samples=args.samples, load=load))
+        results.append(sizing.size_maneuver(scenario, maneuver, samples=args.samples or 2001, load=load))
         if args.closed_loop:
             results.append(_closed_loop(run_cfg, scenario, maneuver, load))
     data = _data(results, load)

@@ -268,6 +268,9 @@ def resolve_run_file(path: str | Path) -> Path:
     """``path`` itself, or the shipped run file of that name when ``path`` is a bare name that is not a file."""
     p = Path(path)
     text = str(path)
+    if not text.strip():
+        raise ConfigError(f"run file {text!r} (--config): give a run file or a shipped run's name "
+                          f"({', '.join(shipped_run_names())})")
     if p.suffix or "/" in text or p.exists():
         return p
     if text in shipped_run_names():

@@ -65,13 +65,19 @@ def _finite_in(value, field: str, allowed: str, error: type[ConfigError]) -> flo
         raise error(f"{e} in the allowed range {allowed}") from None
 
 
+def _shown(v: float) -> str:
+    """``v`` as short as ``:g`` writes it, or in full where that would round it (1.0000001 is not "1")."""
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v))
+
+
 def in_range(value, field: str, lo: float, hi: float, unit: str = "", *, lo_open: bool = False,
              hi_open: bool = False, error: type[ConfigError] = ConfigError) -> float:
     """``value`` as a float inside [lo, hi] (open ends where asked)."""
     v = _finite_in(value, field, range_text(lo, hi, lo_open, hi_open, unit), error)
     ok = (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
     if not ok:
-        raise error(f"{field} = {v:g}{_unit(unit)} is outside the allowed range "
+        raise error(f"{field} = {_shown(v)}{_unit(unit)} is outside the allowed range "
                     f"{range_text(lo, hi, lo_open, hi_open, unit)}")
     return v
 
@@ -81,10 +87,10 @@ def positive(value, field: str, unit: str = "", hi: float = math.inf,
     """A number > 0 (and <= ``hi``)."""
     v = _finite_in(value, field, range_text(0.0, hi, True, math.isinf(hi), unit), error)
     if v <= 0:
-        raise error(f"{field} = {v:g}{_unit(unit)} must be > 0 (allowed range "
+        raise error(f"{field} = {_shown(v)}{_unit(unit)} must be > 0 (allowed range "
                     f"{range_text(0.0, hi, True, math.isinf(hi), unit)})")
     if v > hi:
-        raise error(f"{field} = {v:g}{_unit(unit)} is outside the allowed range "
+        raise error(f"{field} = {_shown(v)}{_unit(unit)} is outside the allowed range "
                     f"{range_text(0.0, hi, True, False, unit)}")
     return v
 
@@ -94,10 +100,10 @@ def nonnegative(value, field: str, unit: str = "", hi: float = math.inf,
     """A number >= 0 (and <= ``hi``)."""
     v = _finite_in(value, field, range_text(0.0, hi, False, math.isinf(hi), unit), error)
     if v < 0:
-        raise error(f"{field} = {v:g}{_unit(unit)} must be >= 0 (allowed range "
+        raise error(f"{field} = {_shown(v)}{_unit(unit)} must be >= 0 (allowed range "
                     f"{range_text(0.0, hi, False, math.isinf(hi), unit)})")
     if v > hi:
-        raise error(f"{field} = {v:g}{_unit(unit)} is outside the allowed range "
+        raise error(f"{field} = {_shown(v)}{_unit(unit)} is outside the allowed range "
                     f"{range_text(0.0, hi, False, False, unit)}")
     return v
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as dt
+import os
+import stat
 from importlib import resources
 from pathlib import Path
 
@@ -173,12 +175,21 @@ def sample_tle_path(name: str) -> Path:
     return Path(str(resources.files("antenna_drake.data") / SAMPLE_TLES[name]))
 
 
+#: Largest TLE file read, bytes (a whole public catalogue is a few MB).
+MAX_TLE_BYTES = 64 * 2**20
+
+
 def load_tle_file(path_or_sample: str | Path) -> list[Tle]:
     """Element sets of a file, or of a shipped sample by name (``iss``, ``goes16``)."""
     p = Path(path_or_sample)
     if not p.exists() and str(path_or_sample) in SAMPLE_TLES:
         p = sample_tle_path(str(path_or_sample))
     try:
+        st = os.stat(p)
+        if not stat.S_ISREG(st.st_mode):  # a FIFO's reader waits for a writer, a device may never end
+            raise TleError(f"{p}: is not a regular file (a folder, FIFO, socket or device); give a TLE text file")
+        if st.st_size > MAX_TLE_BYTES:
+            raise TleError(f"{p}: {st.st_size} bytes is larger than the limit of {MAX_TLE_BYTES} bytes")
         text = p.read_text(encoding="utf-8", errors="strict")
     except FileNotFoundError:
         raise TleError(f"{p}: no such file (or a shipped sample: {', '.join(SAMPLE_TLES)})") from None
