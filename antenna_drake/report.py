@@ -61,7 +61,7 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def write(self, folder: Path) -> list[Path]:
-        from antenna_drake.io import atomic_write_text
+        from antenna_drake.outputs.files import atomic_write_text
 
         folder = Path(folder)
         return [atomic_write_text(folder / f"{self.name}.csv", self.to_csv()),

@@ -249,7 +249,7 @@ def matches_default_series_elastic_sdf(scenario: Scenario) -> bool:
 
 def write_sdf(scenario: Scenario, path: str | Path, series_elastic: bool = False) -> Path:
     """Write the scenario's model to ``path`` atomically; returns the path."""
-    from antenna_drake.io import atomic_write_text
+    from antenna_drake.outputs.files import atomic_write_text
 
     path = Path(path)
     atomic_write_text(path, generate_sdf(scenario, series_elastic))

@@ -422,7 +422,7 @@ API_CASES = [
     (lambda: _check_run(log_period_s=1e-5, duration_s=3000.0), r"gives 3e\+08 log samples, more than the 4e\+06"),
     (lambda: _parse("base: &b {x: 1}\nc:\n  <<: *b\n  y: 2\n  y: 3\n"), r"test\.yaml: duplicate key 'y' \(line 5\)"),
     (lambda: _parse("a: 0777\n"), r"test\.yaml: '0777' \(line 1\) is a YAML 1\.1 octal number \(= 511\)"),
-    (lambda: __import__("antenna_drake.io").io.check_output_dir("", force=True), r"--out: must name a folder"),
+    (lambda: __import__("antenna_drake.outputs.folders").outputs.folders.check_output_dir("", force=True), r"--out: must name a folder"),
     (_soft_bushing, r"bushing\.force_stiffness_n_per_m = 3e\+07 N/m is too soft: the lowest closure mode .* at least 20 is required"),
     (_near_singular_pose, "Jacobian condition number " + _independent_condition_roll20()
      + r" exceeds the limit 3 \(near-singular pose\)"),

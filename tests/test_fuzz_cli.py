@@ -25,7 +25,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from antenna_drake import io
+from antenna_drake import outputs as io
 from antenna_drake.cli import main
 from antenna_drake.scenario import scenario_dir
 

@@ -1,4 +1,4 @@
-"""Safe outputs (antenna_drake.io): atomic writes, folders antenna-drake owns, one lock per output, strict JSON."""
+"""Safe outputs (antenna_drake.outputs): atomic writes, folders antenna-drake owns, one lock per output, strict JSON."""
 
 import errno
 import json
@@ -11,7 +11,9 @@ import sys
 import numpy as np
 import pytest
 
-from antenna_drake import io, output_folders
+from antenna_drake import outputs as io
+from antenna_drake.outputs import folders as output_folders
+from antenna_drake.outputs.locks import LOCK_HEADER
 
 
 def _strict_loads(text):
@@ -173,19 +175,26 @@ def test_force_replaces_only_what_antenna_drake_wrote(tmp_path):
         io.check_output_dir(out, force=True)
 
 
-def test_folders_written_before_the_marker_are_recognised_by_their_manifest(tmp_path):
-    old = tmp_path / "old"
-    old.mkdir()
-    (old / "closed_loop.csv").write_text("t_s\n0\n")
-    (old / "metadata.json").write_text(json.dumps({"versions": {"antenna-drake": "0.1.0", "drake": "1.51.1"}}))
-    assert io.check_output_dir(old, force=True) == old
-    (old / "thesis.tex").write_text("")  # not a result file
+def test_a_copied_metadata_json_or_marker_does_not_make_a_folder_antenna_drakes(tmp_path):
+    """The old "legacy" rule let --force delete a folder holding a copied metadata.json with the user's files."""
+    run = _owned_folder(tmp_path / "run", files=("metadata.json", "a.txt"))
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "report.md").write_text("notes")
+    (mine / "metadata.json").write_bytes((run / "metadata.json").read_bytes())
     with pytest.raises(io.OutputExistsError, match="was not written by antenna-drake"):
-        io.check_output_dir(old, force=True)
-    (old / "thesis.tex").unlink()
-    (old / "metadata.json").write_text(json.dumps({"versions": {"numpy": "2"}}))  # not antenna-drake's
+        io.check_output_dir(mine, force=True)
+    (mine / io.MARKER).write_bytes((run / io.MARKER).read_bytes())  # the marker copied too: another folder
     with pytest.raises(io.OutputExistsError, match="was not written by antenna-drake"):
-        io.check_output_dir(old, force=True)
+        io.check_output_dir(mine, force=True)
+    copy = tmp_path / "copy"  # a whole copy of a run (cp -a keeps sizes and times, not inodes)
+    subprocess.run(["cp", "-a", str(run), str(copy)], check=True)
+    with pytest.raises(io.OutputExistsError, match="was not written by antenna-drake"):
+        io.check_output_dir(copy, force=True)
+    (run / "a.txt").write_text("edited by hand")  # a file of a real run changed since antenna-drake wrote it
+    with pytest.raises(io.OutputExistsError, match=r"a\.txt \(changed since\)"):
+        io.check_output_dir(run, force=True)
+    assert (mine / "report.md").read_text() == "notes" and (run / "a.txt").read_text() == "edited by hand"
 
 
 # ----------------------------------------------------------------------
@@ -206,7 +215,7 @@ def test_output_folders_respect_the_umask(tmp_path, mask):
 def test_second_writer_is_refused_naming_the_holder(tmp_path):
     out = tmp_path / "run"
     with io.staged_output_dir(out) as st:
-        assert (tmp_path / ".run.lock").read_text() == f"{os.getpid()}\n"
+        assert (tmp_path / ".run.lock").read_text().startswith(f"{LOCK_HEADER}\n{{\"pid\": {os.getpid()}}}\n")
         with pytest.raises(io.OutputBusyError, match=rf"another antenna-drake run \(pid {os.getpid()}\) is writing"):
             with io.staged_output_dir(out, force=True):
                 raise AssertionError("never reached")
@@ -217,10 +226,12 @@ def test_second_writer_is_refused_naming_the_holder(tmp_path):
 
 def test_lock_of_a_killed_holder_is_taken_over(tmp_path):
     dead = _dead_pid()
-    (tmp_path / ".run.lock").write_text(f"{dead}\n")  # the flock died with its holder; the file stays
-    lock = io.OutputLock(tmp_path / "run")
-    assert lock.stale_pid == dead and (tmp_path / ".run.lock").read_text() == f"{os.getpid()}\n"
-    lock.release()
+    for text in (f"{dead}\n", f"{LOCK_HEADER}\n{{\"pid\": {dead}}}\n"):  # a lock of the previous version, and ours
+        (tmp_path / ".run.lock").write_text(text)  # the flock died with its holder; the file stays
+        lock = io.OutputLock(tmp_path / "run")
+        assert lock.stale_pid == dead
+        assert (tmp_path / ".run.lock").read_text() == f"{LOCK_HEADER}\n{{\"pid\": {os.getpid()}}}\n"
+        lock.release()
     assert list(tmp_path.iterdir()) == []
 
 
@@ -258,46 +269,74 @@ def test_replacement_with_and_without_an_atomic_exchange(tmp_path, monkeypatch, 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
-def test_leftovers_of_a_killed_run_are_cleaned_and_reported(tmp_path):
+def _killed_writer(tmp_path, body: str) -> int:
+    """Run ``body`` in a child that writes ``tmp_path/run`` and ends by SIGKILL; return the child's pid."""
+    code = ("import os, signal, sys\nfrom pathlib import Path\nfrom antenna_drake.outputs import folders, files\n"
+            f"out = Path({str(tmp_path / 'run')!r})\n" + body)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == -signal.SIGKILL, r.stderr
+    return int(json.loads((tmp_path / ".run.lock").read_text().split("\n")[1])["pid"])
+
+
+def test_leftovers_of_a_killed_run_are_cleaned_and_reported_and_lookalikes_kept(tmp_path):
     out = _owned_folder(tmp_path / "run")
-    dead = _dead_pid()
-    staging = tmp_path / f".run.{dead}-0123abcd.staging"  # a run killed while writing
-    staging.mkdir()
-    (staging / io.MARKER).write_text(output_folders._marker_text("simulate", False, None))
-    (staging / "closed_loop.csv").write_text("half")
-    tmp = tmp_path / f".run.{dead}-89abcdef.tmp"
-    tmp.write_text("x")
-    foreign = tmp_path / f".run.{dead}-00000000.staging"  # named like one, but a user's folder
+    pid = _killed_writer(tmp_path, "with folders.staged_output_dir(out, force=True) as st:\n"
+                                   "    files.atomic_write_text(st.path / 'a.txt', 'half')\n"
+                                   "    f = files.AtomicFile(out.parent / 'other.txt')\n"
+                                   "    f.write(b'half')\n"
+                                   "    os.kill(os.getpid(), signal.SIGKILL)\n")
+    staging = [p for p in tmp_path.iterdir() if p.name.endswith(".staging")]
+    tmps = [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+    assert len(staging) == 1 and len(tmps) == 1
+    # a user's folder and file named exactly like leftovers of that run: never touched
+    foreign = tmp_path / f".run.{pid}-00000000.staging"
     foreign.mkdir()
     (foreign / "keep.txt").write_text("keep")
+    (foreign / io.MARKER).write_bytes((out / io.MARKER).read_bytes())  # even with a copied marker
+    user_tmp = tmp_path / f".run.{pid}-89abcdef.tmp"
+    user_tmp.write_text("mine")
     notes = []
     with io.staged_output_dir(out, force=True, notify=notes.append) as st:
         io.atomic_write_text(st.path / "a.txt", "new")
-    assert not staging.exists() and not tmp.exists() and (foreign / "keep.txt").read_text() == "keep"
-    assert any(f"removed {staging}" in n for n in notes) and any(f"left {foreign} alone" in n for n in notes)
+    assert not staging[0].exists() and not tmps[0].exists()
+    assert (foreign / "keep.txt").read_text() == "keep" and user_tmp.read_text() == "mine"
+    assert any(f"removed {staging[0]}" in n for n in notes) and any(f"removed {tmps[0]}" in n for n in notes)
     assert (out / "a.txt").read_text() == "new"
 
 
 def test_previous_results_caught_between_two_renames_are_restored(tmp_path):
     """A SIGKILL between 'run -> .run.old.*' and '.staging -> run' (no atomic exchange) loses nothing."""
     out = _owned_folder(tmp_path / "run")
-    dead = _dead_pid()
-    old = tmp_path / f".run.old.{dead}-0badcafe"
-    out.rename(old)
+    _killed_writer(tmp_path, "folders._rename_exchange = lambda a, b: False\n"
+                             "real = os.rename\n"
+                             "def rename(a, b):\n"
+                             "    real(a, b)\n"
+                             "    if '.old.' in str(b):\n"
+                             "        os.kill(os.getpid(), signal.SIGKILL)\n"
+                             "os.rename = rename\n"
+                             "with folders.staged_output_dir(out, force=True) as st:\n"
+                             "    files.atomic_write_text(st.path / 'b.txt', 'new')\n")
+    old = [p for p in tmp_path.iterdir() if ".old." in p.name]
+    assert not out.exists() and len(old) == 1
     notes = []
     with pytest.raises(io.OutputExistsError, match="not empty"):  # restored, so a run without --force is refused
         with io.staged_output_dir(out, notify=notes.append):
             raise AssertionError("never reached")
-    assert (out / "a.txt").read_text() == "a.txt" and not old.exists()
-    assert notes == [f"restored the previous {out} from {old.name} (a run was killed while replacing it)"]
+    assert (out / "a.txt").read_text() == "a.txt" and not old[0].exists()
+    assert f"restored the previous {out} from {old[0]} (a run was killed while replacing it)" in notes
 
 
-def test_leftovers_of_a_live_process_are_left_alone(tmp_path):
-    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+def test_a_live_holder_keeps_its_leftovers_and_its_output(tmp_path):
+    code = ("import sys, time\nfrom antenna_drake.outputs import folders\n"
+            f"with folders.staged_output_dir({str(tmp_path / 'run')!r}) as st:\n"
+            "    print(st.path, flush=True)\n    time.sleep(60)\n")
+    live = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
-        staging = tmp_path / f".run.{live.pid}-0123abcd.staging"
-        staging.mkdir()
-        assert io.remove_leftovers(tmp_path / "run") == [] and staging.exists()
+        staging = live.stdout.readline().strip()
+        with pytest.raises(io.OutputBusyError, match=rf"pid {live.pid}"):
+            with io.staged_output_dir(tmp_path / "run"):
+                raise AssertionError("never reached")
+        assert os.path.isdir(staging)
     finally:
         live.send_signal(signal.SIGKILL)
         live.wait()

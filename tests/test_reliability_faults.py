@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from antenna_drake.io import MARKER
+from antenna_drake.outputs.folders import MARKER
 
 CLI = [sys.executable, "-m", "antenna_drake.cli"]
 SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
@@ -147,7 +147,7 @@ def _signal_inside(monkeypatch, module, name):
     ("antenna_drake.scenario", "load_scenario", False),  # while the run is resolved
     ("antenna_drake.control.health", "stop_on_signals", False),  # after the lock, before the handler of the run
     ("antenna_drake.control.results", "write_results", False),  # while the results are written
-    ("antenna_drake.output_folders", "_replace_dir", True),  # while the folder is put in place: held till done
+    ("antenna_drake.outputs.folders", "_replace_dir", True),  # while the folder is put in place: held till done
 ])
 def test_sigterm_inside_each_step_is_one_line_and_exit_143(tmp_path, capsys, monkeypatch, module, name, replaced):
     from antenna_drake.cli import main

@@ -15,7 +15,7 @@ import sys
 
 import pytest
 
-from antenna_drake import io
+from antenna_drake import outputs as io
 from antenna_drake.cli import main
 
 CLI = [sys.executable, "-m", "antenna_drake.cli"]
@@ -155,14 +155,16 @@ def test_a_full_disk_while_simulate_writes_is_one_line_and_nothing_replaced(tmp_
     assert main(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots"]) == 0
     capsys.readouterr()
     before = _tree(tmp_path)
-    real = io.atomic_write_bytes
+    from antenna_drake.outputs import files
 
-    def full(path, data):
+    real = files.atomic_write_bytes
+
+    def full(path, data, **kw):
         if str(path).endswith(".npz"):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-        return real(path, data)
+        return real(path, data, **kw)
 
-    monkeypatch.setattr(io, "atomic_write_bytes", full)
+    monkeypatch.setattr(files, "atomic_write_bytes", full)
     code, stdout, err = _run(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots", "--force"], capsys)
     assert code == 2 and stdout == "" and err.count("\n") == 1
     assert "could not write" in err and "No space left on device" in err and "nothing was replaced" in err

@@ -4,14 +4,14 @@ import json
 
 import pytest
 
-from antenna_drake.io import OutputExistsError
+from antenna_drake.outputs.errors import OutputExistsError
 from antenna_drake.paper import reproduce
 
 
 def test_kinematics_study_writes_tables_figures_report(tmp_path):
     out = tmp_path / "res"
     summary = reproduce.run(reproduce.ReproduceOptions(out=out, short=True, only=("kinematics",)))
-    from antenna_drake import io
+    from antenna_drake import outputs as io
 
     files = {p.name for p in out.iterdir() if p.name != io.MARKER}
     assert {"report.md", "summary.json", "fig05_motion_forms.png", "kinematics_leg_lengths.csv",

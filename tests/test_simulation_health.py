@@ -312,7 +312,7 @@ def test_same_inputs_give_identical_numbers(tmp_path, capsys):
 
 
 def test_staged_output_dir_keeps_old_folder_on_error_and_can_divert(tmp_path):
-    from antenna_drake import io
+    from antenna_drake import outputs as io
 
     out = tmp_path / "res"
     with io.staged_output_dir(out) as st:

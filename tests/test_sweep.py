@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from antenna_drake import sweep as sw
-from antenna_drake.io import OutputExistsError
+from antenna_drake.outputs.errors import OutputExistsError
 
 
 # ----------------------------------------------------------------------

@@ -68,7 +68,6 @@ def _damage_garbage_byte(p):
     ("truncated", lambda p: p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])),
     ("garbage byte", _damage_garbage_byte),
     ("emptied", lambda p: p.write_bytes(b"")),
-    ("unreadable (a dangling link in its place)", lambda p: (p.unlink(), p.symlink_to(p.with_name("gone")))),
 ], ids=lambda d: d[0])
 def test_a_damaged_chunk_is_recomputed_never_merged(tmp_path, scenario_k1, reference, damage):
     out = tmp_path / "a.csv"
@@ -86,13 +85,32 @@ def test_a_damaged_chunk_is_recomputed_never_merged(tmp_path, scenario_k1, refer
     assert not sw.parts_dir(out).exists()
 
 
-def test_a_foreign_chunk_file_and_a_torn_manifest_line_are_never_merged(tmp_path, scenario_k1, reference):
+@pytest.mark.parametrize("plant", ["file", "notes", "link", "fifo", "folder"])
+def test_something_at_a_chunk_name_the_manifest_does_not_record_is_refused_and_kept(tmp_path, scenario_k1, plant):
+    _run(scenario_k1, tmp_path / "ref" / "b.csv", keep_parts=True)
+    name5 = next(sw.parts_dir(tmp_path / "ref" / "b.csv").glob("chunk-00005-*.csv")).name
     out = tmp_path / "b.csv"
-    parts = _interrupted(scenario_k1, out, after=3)
+    _interrupted(scenario_k1, out, after=3)
     pdir = sw.parts_dir(out)
-    # a file with a chunk's name that the manifest does not know (chunk 5 was never finished)
-    good = parts[0].read_text()
-    (pdir / parts[0].name.replace("chunk-00000", "chunk-00005")).write_text(good)
+    recorded = sorted(pdir.glob("chunk-*.csv"))
+    stranger = pdir / name5  # chunk 5 was never finished
+    victim = tmp_path / "victim.txt"
+    victim.write_text("mine")
+    {"file": lambda: stranger.write_text(recorded[0].read_text()), "notes": lambda: stranger.write_text("notes\n"),
+     "link": lambda: stranger.symlink_to(victim),
+     "fifo": lambda: os.mkfifo(stranger), "folder": lambda: stranger.mkdir()}[plant]()
+    before = os.lstat(stranger)
+    with pytest.raises(sw.SweepOutputError, match="chunk-00005"):
+        _run(scenario_k1, out)
+    after = os.lstat(stranger)
+    assert (after.st_ino, after.st_mode, after.st_mtime_ns) == (before.st_ino, before.st_mode, before.st_mtime_ns)
+    assert victim.read_text() == "mine" and not out.exists()
+
+
+def test_a_torn_manifest_line_is_never_merged(tmp_path, scenario_k1, reference):
+    out = tmp_path / "b.csv"
+    _interrupted(scenario_k1, out, after=3)
+    pdir = sw.parts_dir(out)
     # the last manifest line torn in half (a crash while appending)
     m = (pdir / store.MANIFEST).read_bytes()
     (pdir / store.MANIFEST).write_bytes(m[: len(m) - 40])
@@ -199,7 +217,7 @@ def test_force_replaces_only_a_sweep_file_and_refuses_fifos_devices_links_folder
 def test_unwritable_paths_are_refused_before_any_work_and_a_full_disk_mid_run_keeps_the_chunks(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    for out, fragment in ((blocker / "s.csv", "is not a folder"), ("/proc/antenna_drake_s.csv", "cannot write in"),
+    for out, fragment in ((blocker / "s.csv", "is not a folder"), ("/proc/antenna_drake_s.csv", "cannot create its lock file"),
                           ("/proc/no/such/s.csv", "cannot create the folder")):
         r = _cli(["--out", str(out)])
         assert r.returncode == 2 and fragment in r.stderr and r.stderr.count("\n") == 1, r.stderr
@@ -251,13 +269,21 @@ def test_a_second_sweep_on_the_same_out_is_refused_naming_the_holder(tmp_path, s
 
 def test_leftovers_of_a_killed_run_are_reported_and_cleaned_and_the_umask_is_respected(tmp_path, scenario_k1,
                                                                                        capsys):
+    from antenna_drake.outputs.locks import LOCK_HEADER
+
     out = tmp_path / "left.csv"
     _interrupted(scenario_k1, out, after=2)
-    store.lock_path(out).write_text("999999999\n")  # the lock file of a run that was SIGKILLed
-    tmp1 = tmp_path / ".left.csv.4242_abcdef.tmp"
-    tmp2 = sw.parts_dir(out) / ".chunk-00003-0123456789ab.csv.4242_abcdef.tmp"
+    tmp1 = tmp_path / ".left.csv.4242-abcdef01.tmp"
+    tmp2 = sw.parts_dir(out) / ".chunk-00003-0123456789ab.csv.4242-abcdef01.tmp"
     tmp1.write_text("half")
     tmp2.write_text("half")
+    # the lock of a run that was SIGKILLed: its ledger names the two temporaries it created
+    store.lock_path(out).write_text(f"{LOCK_HEADER}\n" + "".join(json.dumps(d) + "\n" for d in (
+        {"pid": 999999999}, {"tmp": str(tmp1)}, {"tmp": str(tmp2)})))
+    # files merely named like temporaries of this output (a user's): never removed
+    lookalikes = [tmp_path / ".left.csv.4242-00000000.tmp", sw.parts_dir(out) / ".chunk-00004-0123456789ab.csv.1-2.tmp"]
+    for p in lookalikes:
+        p.write_text("mine")
     capsys.readouterr()
     old = os.umask(0o027)
     try:
@@ -267,6 +293,7 @@ def test_leftovers_of_a_killed_run_are_reported_and_cleaned_and_the_umask_is_res
     err = capsys.readouterr().err
     assert "previous sweep (pid 999999999)" in err and "removed 2 temporary file(s)" in err
     assert not tmp1.exists() and not tmp2.exists() and not store.lock_path(out).exists()
+    assert all(p.read_text() == "mine" for p in lookalikes)
     assert stat.S_IMODE(out.stat().st_mode) == 0o640
     newest = max(sw.parts_dir(out).glob("chunk-*.csv"), key=lambda p: p.stat().st_mtime_ns)
     assert stat.S_IMODE(newest.stat().st_mode) == 0o640

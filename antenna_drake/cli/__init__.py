@@ -128,7 +128,7 @@ def _exit_after_signal(code: int) -> None:
 def _run(argv: list[str] | None, guard) -> int:
     from antenna_drake.cli.common import emit
     from antenna_drake.cli.outputs import release_output_claims
-    from antenna_drake.signals import signals_held
+    from antenna_drake.outputs.signals import signals_held
 
     if sys.stdout is None:  # started with stdout closed (``>&-``): say so before any work, not after it
         from antenna_drake.cli.common import UsageError

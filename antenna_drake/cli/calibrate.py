@@ -103,7 +103,7 @@ def _write_outputs(args, res, scenario, targets, params) -> str | None:
 
     from antenna_drake.calibration import covariance_path, covariance_record
     from antenna_drake.config.uncertainty import covariance_to_yaml
-    from antenna_drake.io import atomic_write_text
+    from antenna_drake.outputs.files import atomic_write_text
     from antenna_drake.scenario import scenario_to_yaml
 
     out = Path(args.out)

@@ -7,7 +7,7 @@ import dataclasses
 import math
 import sys
 
-from antenna_drake.io import to_json
+from antenna_drake.outputs.formats import to_json
 
 
 class UsageError(ValueError):
@@ -18,11 +18,12 @@ def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
     from antenna_drake.calibration import CalibrationError
     from antenna_drake.config.validation import ConfigError
-    from antenna_drake.io import OutputExistsError, OutputWriteError
     from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
+    from antenna_drake.outputs.errors import InputFileError, OutputExistsError, OutputWriteError
 
     # OutputWriteError: --out could not be written after all (a full disk); like write_output_file's UsageError.
-    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError)
+    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError,
+            InputFileError)
 
 
 @dataclasses.dataclass

@@ -7,11 +7,11 @@ writes its outputs:
 
 * While a compiled extension module (pydrake, numpy, scipy) initialises, a
   signal waits until it has returned
-  (:class:`antenna_drake.signals.HeldExtensionImports`): interrupted there,
+  (:class:`antenna_drake.outputs.signals.HeldExtensionImports`): interrupted there,
   those libraries print tracebacks and logs of their own.
 * SIGINT and SIGTERM raise ``KeyboardInterrupt`` at once (SIGTERM takes the
   same path as Ctrl-C); ``finally`` blocks and the staged outputs of
-  :mod:`antenna_drake.io` clean up, so earlier results stay intact. Further
+  :mod:`antenna_drake.outputs` clean up, so earlier results stay intact. Further
   signals during that clean-up are held back (a fourth one ends the process
   at once). A signal that was ignored when the process started (``nohup``, a
   background job of a non-interactive shell) stays ignored.
@@ -30,7 +30,7 @@ stopped or the analysis failed for a physical reason (a health check, no
 static equilibrium, a calibration that does not fit); 128 + N signal N;
 141 stdout closed by its reader (a broken pipe).
 
-This module imports only the standard library (and :mod:`antenna_drake.signals`, which does too).
+This module imports only the standard library (and :mod:`antenna_drake.outputs.signals`, which does too).
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ class Guard:
         self.finished = False
         self.completed = False  # set once the command's outputs are written and its result printed
         self._previous: dict = {}
-        from antenna_drake.signals import HeldExtensionImports
+        from antenna_drake.outputs.signals import HeldExtensionImports
 
         self._imports = HeldExtensionImports()
 

@@ -8,7 +8,7 @@ Output files
     not write (recognised by ``marker`` at its start), or a place where no
     file can be created (a parent that is a file, an unwritable folder, a
     full disk). :func:`claim_output_file` does the same and then holds the
-    output's lock (:class:`antenna_drake.io.OutputLock`) until the command
+    output's lock (:class:`antenna_drake.outputs.locks.OutputLock`) until the command
     ends (:func:`release_output_claims`, called by ``main``): a second run
     on the same file is refused naming the first one's PID, and temporary
     files a killed run left beside it are removed. :func:`write_output_file`
@@ -77,11 +77,11 @@ def check_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
             raise UsageError(f"--out {path}: file exists; pass --force to replace it")
         if marker is None:
             return _checked_folder(path)
-        try:
-            with open(path, "rb") as f:
-                head = f.read(len(marker.encode()))
-        except OSError as e:
-            raise UsageError(f"--out {path}: cannot be read ({e.strerror})") from None
+        from antenna_drake.outputs.files import read_regular_prefix
+
+        head = read_regular_prefix(path, len(marker.encode()))
+        if head is None:
+            raise UsageError(f"--out {path}: cannot be read as a regular file (never replaced)")
         if head != marker.encode():
             raise UsageError(f"--out {path}: exists and was not written by this command (it does not start with "
                              f"'{marker[:40]}'); --force replaces only such files: remove it yourself")
@@ -117,20 +117,21 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
     Creates the missing parent folders (removed again when the command
     fails) and removes temporary files a killed run left beside the path.
     """
-    from antenna_drake import io
+    from antenna_drake.outputs.folders import make_parents, remove_empty_folders
+    from antenna_drake.outputs.locks import OutputLock
 
     path = check_output_file(path_text, force=force, suffixes=suffixes, marker=marker)
-    created = io.make_parents(Path(os.path.abspath(path)).parent, "--out", path)
+    created = make_parents(Path(os.path.abspath(path)).parent, "--out", path)
     lock = None
     try:
-        lock = io.OutputLock(path)
-        for msg in io.remove_leftovers(path):
+        lock = OutputLock(path)
+        for msg in lock.remove_stale():
             print(f"antenna-drake: note: {msg}", file=sys.stderr, flush=True)
         check_output_file(path_text, force=force, suffixes=suffixes, marker=marker)  # again, under the lock
     except BaseException:
         if lock is not None:
             lock.release()
-        io.remove_empty_folders(created)
+        remove_empty_folders(created)
         raise
     _CLAIMS.append((lock, created, path))
     return path
@@ -138,18 +139,18 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
 
 def release_output_claims(failed: bool) -> None:
     """Release every lock of :func:`claim_output_file`; after a failure also remove the folders it created."""
-    from antenna_drake import io
+    from antenna_drake.outputs.folders import remove_empty_folders
 
     while _CLAIMS:
         lock, created, _ = _CLAIMS.pop()
         lock.release()
         if failed:
-            io.remove_empty_folders(created)
+            remove_empty_folders(created)
 
 
 def write_output_file(path: Path, text: str) -> Path:
     """Write ``text`` atomically (temporary file beside it, then rename); OSError becomes a UsageError."""
-    from antenna_drake.io import atomic_write_text
+    from antenna_drake.outputs.files import atomic_write_text
 
     try:
         return atomic_write_text(path, text)
@@ -181,7 +182,7 @@ def strict_json(data: dict, reasons: dict[str, str] | None = None) -> dict:
     >>> strict_json({"a": float("nan"), "b": [1.0, float("inf")], "c": None}, {"a": "no grid point"})
     {'a': None, 'b': [1.0, None], 'c': None, 'null_reasons': {'a': 'no grid point', 'b[1]': 'not a finite number (inf)'}}
     """
-    from antenna_drake.io import finite_data
+    from antenna_drake.outputs.formats import finite_data
 
     out, found = finite_data(dict(data), reasons)
     assert isinstance(out, dict)

@@ -25,7 +25,7 @@ a non-empty ``--out`` is refused without ``--force`` (then replaced as a whole).
   ``interrupted``). A signal before or after the simulation aborts at once
   and writes nothing; ``--out`` keeps its previous contents in every case.
 
-``--out`` is checked before any work (:func:`antenna_drake.io.check_output_dir`):
+``--out`` is checked before any work (:func:`antenna_drake.outputs.folders.check_output_dir`):
 ``--force`` replaces only a folder antenna-drake wrote, and a second run on
 the same ``--out`` while one is running exits 2 naming its PID.
 """
@@ -291,7 +291,7 @@ def _absolute_scenario_path(name_or_path: str) -> str:
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.io import check_output_dir, dir_has_content, free_sibling, staged_output_dir
+    from antenna_drake.outputs.folders import check_output_dir, dir_has_content, free_sibling, staged_output_dir
 
     check_output_dir(args.out, args.force)  # before loading anything (again under its lock below)
     from antenna_drake.config.plausibility import check_run

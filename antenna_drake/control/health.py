@@ -136,7 +136,7 @@ def stop_on_signals(stop: StopRequest, signums=(signal.SIGINT, signal.SIGTERM)):
     run then ends at the next step as ``interrupted``. Otherwise (before or
     after the simulation, or a second signal) the handler records the signal
     in ``stop`` and raises ``KeyboardInterrupt`` at once, so ``finally``
-    blocks and :func:`antenna_drake.io.staged_output_dir` clean up. Outside
+    blocks and :func:`antenna_drake.outputs.folders.staged_output_dir` clean up. Outside
     the main thread (where Python cannot install handlers) this does nothing.
     """
     if threading.current_thread() is not threading.main_thread():

@@ -1,7 +1,7 @@
 """Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, plots.
 
 Every file is written atomically into a folder that already exists (normally
-the staging folder of :func:`antenna_drake.io.staged_output_dir`). A result
+the staging folder of :func:`antenna_drake.outputs.folders.staged_output_dir`). A result
 that stopped early (``result.failure``) is marked in every file:
 ``"complete": false`` and ``"failure"`` (condition, time_s, value, limit,
 message) in ``summary.json`` and ``metadata.json``; a first line
@@ -90,8 +90,9 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
     ``run_config_yaml``; ``simulate --config`` of it reruns the run). Returns
     {file kind: path}.
     """
-    from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-    from antenna_drake.metadata import run_metadata
+    from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+    from antenna_drake.outputs.formats import atomic_write_json
+    from antenna_drake.outputs.metadata import run_metadata
 
     out = Path(out_dir)
     buf = io.BytesIO()
@@ -147,6 +148,6 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
 
 def write_animation_html(meshcat, path) -> str:
     """Write the recorded Meshcat animation as one self-contained HTML file (atomic)."""
-    from antenna_drake.io import atomic_write_text
+    from antenna_drake.outputs.files import atomic_write_text
 
     return str(atomic_write_text(path, meshcat.StaticHtml()))

@@ -84,7 +84,8 @@ class LinearModel:
 
     def save(self, path: str | Path) -> Path:
         """Write the model by the file's extension (.mat, .npz, .json), atomically."""
-        from antenna_drake.io import atomic_write_bytes, atomic_write_text, to_json
+        from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+        from antenna_drake.outputs.formats import to_json
 
         path = Path(path)
         ext = path.suffix.lower()

@@ -62,8 +62,10 @@ def _progress(msg: str) -> None:
 
 def run(opt: ReproduceOptions) -> dict:
     """Run the studies and write everything into ``opt.out``; returns the summary."""
-    from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
-    from antenna_drake.metadata import run_metadata
+    from antenna_drake.outputs.files import atomic_write_text
+    from antenna_drake.outputs.folders import staged_output_dir
+    from antenna_drake.outputs.formats import atomic_write_json
+    from antenna_drake.outputs.metadata import run_metadata
 
     out = Path(opt.out)
     names = list(opt.only) if opt.only else list(STUDIES)

@@ -15,7 +15,7 @@ def png_bytes(fig, dpi: int = 110) -> bytes:
 
 def save_png(fig, path: str | Path, dpi: int = 110, close: bool = True) -> Path:
     """Write ``fig`` to ``path`` as PNG atomically (never half-written); close it unless ``close=False``."""
-    from antenna_drake.io import atomic_write_bytes
+    from antenna_drake.outputs.files import atomic_write_bytes
 
     data = png_bytes(fig, dpi)
     if close:

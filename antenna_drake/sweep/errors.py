@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from antenna_drake.config.validation import ConfigError
-from antenna_drake.io import OutputExistsError
+from antenna_drake.outputs.errors import OutputExistsError
 
 
 def _renamed(field: str, detail: str, names: Mapping[str, str]) -> str:

@@ -176,12 +176,12 @@ def run_sweep(
         if lock.stale_pid is not None:
             bar.note(f"a previous sweep (pid {lock.stale_pid}) on {out} ended without finishing; "
                      "its finished chunks are checked and reused")
-        removed = store.remove_leftover_temporaries(out)
+        removed = lock.remove_stale()
         if removed:
-            bar.note(f"removed {removed} temporary file(s) left by an interrupted run")
+            bar.note(f"removed {len(removed)} temporary file(s) left by an interrupted run")
         store.check_output(out, force or resumable)
         executor = dask.connect() if dask is not None else None
-        parts = store.PartsStore(out, header, force, bar.note)
+        parts = store.PartsStore(out, header, force, bar.note, lock=lock)
         computed = 0
         for _ in range(3):  # a chunk damaged during the run is recomputed (at most twice)
             pending = [t for t in tasks if not parts.usable(t.index, t.chunk_id, len(t.rows))]
@@ -193,7 +193,7 @@ def run_sweep(
             if executor is not None:
                 results = executor.results(pending)
             else:
-                results = local.results(pending, close_in_child=[lock.fd, parts._journal.fileno()])
+                results = local.results(pending, close_in_child=[lock.fd, parts.journal_fileno()])
             try:
                 for r in results:
                     parts.add(r.index, r.chunk_id, r.csv_rows, r.status_counts)

@@ -41,12 +41,12 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake.outputs import files, locks
 from antenna_drake.sweep.errors import SweepOutputError, SweepWriteError
 
 FORMAT = "antenna-drake sweep parts 2"
 MANIFEST = "manifest.jsonl"
 _CHUNK_RE = re.compile(r"chunk-(\d{5,})-([0-9a-f]{12})\.csv")
-_TMP_RE = re.compile(r"\..+\.[0-9a-z_]+\.tmp")
 #: Bytes per CSV cell assumed when checking the free space before a run (a lower estimate).
 BYTES_PER_CELL = 8
 
@@ -58,8 +58,7 @@ def parts_dir(out: str | Path) -> Path:
 
 
 def lock_path(out: str | Path) -> Path:
-    out = Path(out)
-    return out.with_name(f".{out.name}.lock")
+    return locks.lock_path(out)
 
 
 def _why(e: OSError) -> str:
@@ -67,55 +66,11 @@ def _why(e: OSError) -> str:
 
 
 # ----------------------------------------------------------------------
-# Writing files
+# Writing and reading files (antenna_drake.outputs: one atomic writer, one lock)
 # ----------------------------------------------------------------------
-class AtomicFile:
-    """A file written through ``.NAME.<pid>.tmp`` beside it and renamed into place by :meth:`commit`.
-
-    Created with mode 0666 minus the umask. Write errors are
-    :class:`SweepWriteError` naming the path.
-    """
-
-    def __init__(self, path: Path, durable: bool = True):
-        self.path, self.durable = Path(path), durable
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}_{os.urandom(3).hex()}.tmp")
-        try:
-            self.fd = os.open(self.tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        except OSError as e:
-            raise SweepWriteError(f"cannot write {self.path} ({_why(e)})") from None
-
-    def write(self, data: bytes) -> None:
-        view = memoryview(data)
-        try:
-            while view:
-                view = view[os.write(self.fd, view):]
-        except OSError as e:
-            self.abort()
-            raise SweepWriteError(f"cannot write {self.path} ({_why(e)})") from None
-
-    def commit(self) -> Path:
-        try:
-            if self.durable:
-                os.fsync(self.fd)
-            os.close(self.fd)
-            self.fd = -1
-            os.replace(self.tmp, self.path)
-        except OSError as e:
-            self.abort()
-            raise SweepWriteError(f"cannot write {self.path} ({_why(e)})") from None
-        return self.path
-
-    def abort(self) -> None:
-        if self.fd >= 0:
-            try:
-                os.close(self.fd)
-            except OSError:
-                pass
-            self.fd = -1
-        try:
-            os.unlink(self.tmp)
-        except OSError:
-            pass
+def AtomicFile(path: Path, durable: bool = True, replace: bool = True) -> files.AtomicFile:  # noqa: N802
+    """:class:`antenna_drake.outputs.files.AtomicFile` whose write errors are :class:`SweepWriteError`."""
+    return files.AtomicFile(path, durable=durable, replace=replace, error=SweepWriteError)
 
 
 def write_file(path: Path, data: bytes, durable: bool = True) -> Path:
@@ -124,16 +79,50 @@ def write_file(path: Path, data: bytes, durable: bool = True) -> Path:
     return f.commit()
 
 
+def read_store_file(path: Path) -> bytes | None:
+    """The bytes of a store file when it is a regular file (never follows a link, never blocks on a FIFO).
+
+    None when nothing is there; :class:`NotRegular` when something else is (a folder, a FIFO, a link).
+    """
+    st = files.lstat_or_none(path)
+    if st is None:
+        return None
+    if not stat.S_ISREG(st.st_mode):
+        raise NotRegular(path, st.st_mode)
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise NotRegular(path, st.st_mode)
+        chunks: list[bytes] = []
+        off = 0
+        while True:
+            b = os.pread(fd, 1 << 20, off)
+            if not b:
+                return b"".join(chunks)
+            chunks.append(b)
+            off += len(b)
+    finally:
+        os.close(fd)
+
+
+class NotRegular(OSError):
+    """A store path that is not a regular file (never read, replaced or removed)."""
+
+    def __init__(self, path: Path, mode: int):
+        super().__init__(f"{path} is {files.kind_of(mode)}, not a file antenna-drake wrote")
+        self.path, self.kind = path, files.kind_of(mode)
+
+
 # ----------------------------------------------------------------------
 # Ownership and checks before any work
 # ----------------------------------------------------------------------
 def is_sweep_csv(path: Path) -> bool:
     """True when ``path`` is a regular file whose first line is a sweep CSV header."""
-    try:
-        with open(path, "rb") as f:
-            first = f.readline(65536)
-    except OSError:
+    head = files.read_regular_prefix(path, 65536)
+    if head is None:
         return False
+    first = head.split(b"\n", 1)[0] + (b"\n" if b"\n" in head else b"")
     return first.startswith(b"sample_index,") and b",status,reason" in first and first.endswith(b"\n")
 
 
@@ -174,20 +163,39 @@ def check_output(out: Path, force: bool, field: str = "out") -> None:
 
 
 def _size(n: float) -> str:
-    return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n / 1e3:.1f} kB"
+    return f"{n / 1e6:.4g} MB" if n >= 1e5 else f"{n / 1e3:.4g} kB"
+
+
+def stored_chunk_bytes(out: Path) -> int:
+    """Bytes of the chunk files already in ``out``'s parts folder (they need no new space on a resume)."""
+    total = 0
+    try:
+        names = os.listdir(parts_dir(out))
+    except OSError:
+        return 0
+    for n in names:
+        st = files.lstat_or_none(parts_dir(out) / n) if _CHUNK_RE.fullmatch(n) else None
+        if st is not None and stat.S_ISREG(st.st_mode):
+            total += st.st_size
+    return total
 
 
 def check_free_space(out: Path, num_samples: int, num_columns: int, field: str = "out") -> None:
-    """Refuse a run whose files surely do not fit on the disk of ``out`` (file systems reporting no size skip it)."""
-    need = 2 * num_samples * num_columns * BYTES_PER_CELL
+    """Refuse a run whose files surely do not fit on the disk of ``out`` (file systems reporting no size skip it).
+
+    Needed: the chunk files still to write (the estimate for all of them minus the bytes of those already
+    stored, which a resume reuses) and the merged file.
+    """
+    merged = num_samples * num_columns * BYTES_PER_CELL
+    need = merged + max(0, merged - stored_chunk_bytes(out))
     try:
-        v = os.statvfs(out.parent)
+        v = os.statvfs(out.parent if out.parent.exists() else Path(os.path.abspath(out)).parent)
     except OSError:
         return
     free = v.f_bavail * v.f_frsize
     if v.f_blocks and need > free:
-        raise SweepOutputError(field, f" {out}: the sweep needs at least {_size(need)} (chunk files and the "
-                                      f"merged file) and {_size(free)} are free on that disk")
+        raise SweepOutputError(field, f" {out}: the sweep needs at least {_size(need)} more (chunk files still to "
+                                      f"write and the merged file) and {_size(free)} are free on that disk")
 
 
 def make_parent(out: Path, field: str = "out") -> None:
@@ -197,82 +205,26 @@ def make_parent(out: Path, field: str = "out") -> None:
         raise SweepOutputError(field, f" {out}: cannot create the folder {out.parent} ({_why(e)})") from None
 
 
-class OutputLock:
-    """An exclusive lock per output (``.OUT.lock`` beside it, holding the holder's PID).
-
-    :attr:`stale_pid` is the PID found in a lock file left by a run that ended
-    without releasing it (killed), else None.
-    """
-
-    def __init__(self, out: Path, field: str = "out"):
-        import fcntl
-
-        self.path, self.stale_pid = lock_path(out), None
-        while True:
-            try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
-            except OSError as e:
-                raise SweepOutputError(field, f" {out}: cannot write in {out.parent} ({_why(e)})") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
-                os.close(fd)
-                raise SweepOutputError(field, f" {out}: another sweep (pid {holder}) is writing it; wait for it to "
-                                       "finish or choose another --out") from None
-            try:
-                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            os.close(fd)  # the previous holder removed the file between our open and flock
-        self.fd = fd
-        old = os.pread(fd, 32, 0).decode(errors="replace").strip()
-        self.stale_pid = int(old) if old.isdigit() and int(old) != os.getpid() else None
-        try:
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        except OSError as e:
-            self.release()
-            raise SweepOutputError(field, f" {out}: cannot write in {out.parent} ({_why(e)})") from None
-
-    def release(self) -> None:
-        if self.fd < 0:
-            return
-        try:
-            os.unlink(self.path)
-        except OSError:
-            pass
-        os.close(self.fd)
-        self.fd = -1
-
-
-def remove_leftover_temporaries(out: Path) -> int:
-    """Remove ``.OUT.*.tmp`` beside ``out`` and ``.*.tmp`` in its parts folder (call with the lock held)."""
-    n = 0
-    for folder, prefix in ((out.parent, f".{out.name}."), (parts_dir(out), ".chunk-"), (parts_dir(out), ".manifest")):
-        try:
-            names = os.listdir(folder)
-        except OSError:
-            continue
-        for name in names:
-            if name.startswith(prefix) and _TMP_RE.fullmatch(name) and name != lock_path(out).name:
-                try:
-                    os.unlink(folder / name)
-                    n += 1
-                except OSError:
-                    pass
-    return n
+def OutputLock(out: Path, field: str = "out") -> locks.OutputLock:  # noqa: N802
+    """The output's lock (:class:`antenna_drake.outputs.locks.OutputLock`), refusals as SweepOutputError."""
+    return locks.OutputLock(out, field, holder="another sweep",
+                            refuse=lambda detail, busy: SweepOutputError(field, f" {out}: {detail}"))
 
 
 # ----------------------------------------------------------------------
 # The parts folder
 # ----------------------------------------------------------------------
-def _own_entry(name: str) -> bool:
-    return name == MANIFEST or name == "manifest.json" or bool(_CHUNK_RE.fullmatch(name)) or (
-        name.startswith(".chunk-") and name.endswith(".tmp")) or (name.startswith(f".{MANIFEST}.") and
-                                                                   name.endswith(".tmp"))
+def _looks_like_chunk(data: bytes) -> bool:
+    """True when ``data`` is a chunk file's content: CSV rows of an integer sample index ... a status ..."""
+    from antenna_drake.sweep.chunks import STATUSES
+
+    if not data or not data.endswith(b"\n"):
+        return False
+    try:
+        rows = list(csv.reader(io.StringIO(data.decode("utf-8"))))
+    except (UnicodeDecodeError, csv.Error):
+        return False
+    return all(r and r[0].isdigit() and any(c in STATUSES for c in r) and len(r) == len(rows[0]) for r in rows)
 
 
 class PartsStore:
@@ -286,52 +238,114 @@ class PartsStore:
     force : discard a parts folder with an unreadable manifest, or of another
         sweep, when it holds only this store's files.
     notify : called with one-line messages (damaged chunks found ...).
+    lock : the output's lock; chunk files its killed previous holder put in place without recording them are
+        removed (its ledger names them), and the new ones are noted in it before they are put in place.
     """
 
-    def __init__(self, out: Path, header: dict, force: bool, notify: Callable[[str], None], field: str = "out"):
+    def __init__(self, out: Path, header: dict, force: bool, notify: Callable[[str], None], field: str = "out",
+                 lock: locks.OutputLock | None = None):
         self.out, self.dir = Path(out), parts_dir(out)
         self.header = {"format": FORMAT, **header}
-        self.notify, self.field = notify, field
+        self.notify, self.field, self.lock = notify, field, lock
         self.records: dict[int, dict] = {}
-        if self.dir.is_dir():
+        self._unrecorded: dict[str, bytes] = {}  # chunk files found without a manifest line
+        self._journal_fd = -1
+        st = files.lstat_or_none(self.dir)
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            self._refuse_strangers()
             problem = self._load()
-            if problem is not None and not [n for n in os.listdir(self.dir) if n != MANIFEST and not n.endswith(".tmp")]:
-                self._clear()  # an empty start (killed before its manifest was written): nothing to keep
-                os.rmdir(self.dir)
-            elif problem is not None:
-                foreign = [n for n in os.listdir(self.dir) if not _own_entry(n)]
+            if problem is None:
+                self._forget_unrecorded_of_killed_run()
+            elif not self._entries(exclude_manifest=True):
+                self._discard()  # an empty start (killed before its manifest was written): nothing to keep
+            else:
+                foreign = self._unrecognised()
                 if not force or foreign:
                     extra = (f"; it also holds files antenna-drake did not write ({', '.join(sorted(foreign)[:3])}), "
                              "so it is never removed automatically" if foreign else "; pass --force to discard it")
                     raise SweepOutputError(field, f" {out}: {self.dir} {problem}{extra}")
                 self.notify(f"discarding {self.dir} ({problem})")
-                self._clear()
-        if not self.dir.is_dir():
+                self._discard()
+        if files.lstat_or_none(self.dir) is None:
             try:
+                files.note_temporary(self.dir, "dir")
                 self.dir.mkdir()
             except OSError as e:
                 raise SweepOutputError(field, f" {out}: cannot create {self.dir} ({_why(e)})") from None
             try:
                 self._rewrite_manifest()
             except SweepWriteError as e:
-                self._clear()
-                os.rmdir(self.dir)
+                self._discard()
                 raise SweepOutputError(field, f" {out}: {e}") from None
         try:
-            self._journal = open(self.dir / MANIFEST, "ab", buffering=0)
+            self._journal_fd = os.open(self.dir / MANIFEST, os.O_WRONLY | os.O_APPEND | os.O_NOFOLLOW | os.O_CLOEXEC)
+            jst = os.fstat(self._journal_fd)
+            if not stat.S_ISREG(jst.st_mode) or jst.st_nlink != 1:
+                raise OSError(errno.EEXIST, "not a file of this store alone")
         except OSError as e:
+            self.close()
             raise SweepOutputError(field, f" {out}: cannot write {self.dir / MANIFEST} ({_why(e)})") from None
+
+    # -- what is in the folder ------------------------------------------------
+    def _entries(self, exclude_manifest: bool = False) -> list[str]:
+        return [n for n in os.listdir(self.dir) if not (exclude_manifest and n == MANIFEST)]
+
+    def _refuse_strangers(self) -> None:
+        """Refuse (before any work) a manifest or chunk name taken by something other than a regular file."""
+        for n in self._entries():
+            if n != MANIFEST and not _CHUNK_RE.fullmatch(n):
+                continue
+            st = files.lstat_or_none(self.dir / n)
+            if st is not None and not stat.S_ISREG(st.st_mode):
+                raise SweepOutputError(self.field, f" {self.out}: {self.dir / n} is {files.kind_of(st.st_mode)}, "
+                                       "not a file antenna-drake wrote; it is never read, replaced or removed: "
+                                       "remove it yourself or choose another --out")
+
+    def _unrecognised(self) -> list[str]:
+        """Entries that are neither the manifest nor, by their content, chunk files (never removed)."""
+        out = []
+        for n in self._entries(exclude_manifest=True):
+            try:
+                data = read_store_file(self.dir / n) if _CHUNK_RE.fullmatch(n) else None
+            except OSError:
+                data = None
+            if data is None or not _looks_like_chunk(data):
+                out.append(n)
+        return out
+
+    def _forget_unrecorded_of_killed_run(self) -> None:
+        """Remove chunk files a killed run put in place but did not record (its lock's ledger names them)."""
+        if self.lock is None:
+            return
+        recorded = {rec["file"] for rec in self.records.values()}
+        for e in self.lock.stale_entries:
+            p = e.get("chunk")
+            if isinstance(p, str) and Path(p).parent == self.dir.absolute() and Path(p).name not in recorded:
+                if files.remove_file_if(Path(p), lambda fd: True):
+                    self.notify(f"removed {p}: a killed run wrote it without recording it")
+
+    def _discard(self) -> None:
+        """Remove the manifest and the chunk files (recognised by their content), then the folder if empty."""
+        strangers = set(self._unrecognised())
+        for n in self._entries():
+            if n == MANIFEST or (_CHUNK_RE.fullmatch(n) and n not in strangers):
+                files.remove_file_if(self.dir / n, lambda fd: True)
+        self.records = {}
+        try:
+            self.dir.rmdir()
+        except OSError:
+            pass
 
     # -- manifest ---------------------------------------------------------
     def _load(self) -> str | None:
         """Read the manifest; a reason when it is missing, unreadable or of another sweep."""
         path = self.dir / MANIFEST
         try:
-            data = path.read_bytes()
-        except FileNotFoundError:
-            return "has no manifest (it was left by an older version or an interrupted start)"
+            data = read_store_file(path)
         except OSError as e:
             return f"has an unreadable manifest ({_why(e)})"
+        if data is None:
+            return "has no manifest (it was left by an older version or an interrupted start)"
         lines = data.split(b"\n")
         try:
             head = json.loads(lines[0].decode("utf-8"))
@@ -369,12 +383,6 @@ class PartsStore:
     def _rewrite_manifest(self) -> None:
         write_file(self.dir / MANIFEST, self._manifest_text())
 
-    def _clear(self) -> None:
-        for name in os.listdir(self.dir):
-            if _own_entry(name):
-                os.unlink(self.dir / name)
-        self.records = {}
-
     # -- chunks -------------------------------------------------------------
     @staticmethod
     def chunk_name(index: int, chunk_id: str) -> str:
@@ -389,16 +397,35 @@ class PartsStore:
             return "recorded for other rows"
         if data is None:
             try:
-                data = (self.dir / name).read_bytes()
+                data = read_store_file(self.dir / name)
             except OSError as e:
                 return f"unreadable ({_why(e)})"
+            if data is None:
+                return "missing"
         if len(data) != rec["bytes"] or hashlib.sha256(data).hexdigest() != rec["sha256"] or data.count(b"\n") != rows:
             return "damaged (size or checksum differs from the manifest)"
         return None
 
     def usable(self, index: int, chunk_id: str, rows: int) -> bool:
-        """True when chunk ``index`` is finished and intact; a damaged one is forgotten (recomputed)."""
-        why = self._check(index, self.chunk_name(index, chunk_id), rows)
+        """True when chunk ``index`` is finished and intact; a damaged one is forgotten (recomputed).
+
+        A file at the chunk's name that the manifest does not record is refused (SweepOutputError, nothing
+        replaced) unless it is a chunk file by its content; that one is replaced only by identical bytes
+        (:meth:`add`): a chunk whose manifest line a crash tore.
+        """
+        name = self.chunk_name(index, chunk_id)
+        if index not in self.records or self.records[index].get("file") != name:
+            try:
+                data = read_store_file(self.dir / name)
+            except OSError:
+                data = b""
+            if data is not None and not _looks_like_chunk(data):
+                raise SweepOutputError(self.field, f" {self.out}: {self.dir / name} has the name of a chunk file "
+                                       "but is not one the store recorded; antenna-drake never replaces it: move "
+                                       "it away or choose another --out")
+            if data is not None:  # a chunk whose manifest line was lost: replaced only by the very same bytes
+                self._unrecorded[name] = data
+        why = self._check(index, name, rows)
         if why is not None and index in self.records:
             self.notify(f"chunk {index}: {why}; it is recomputed")
             del self.records[index]
@@ -411,17 +438,23 @@ class PartsStore:
         a finished chunk unrecorded, recomputed by the resumed run (one CI run of the resume test, whose SIGINT
         follows the appearance of the third chunk file, found 4 files and reused 3).
         """
-        from antenna_drake.signals import signals_held
+        from antenna_drake.outputs.signals import signals_held
 
         name = self.chunk_name(index, chunk_id)
         data = text.encode("utf-8")
         rec = {"chunk": int(index), "file": name, "rows": data.count(b"\n"), "bytes": len(data),
                "sha256": hashlib.sha256(data).hexdigest(), "status_counts": dict(status_counts)}
         line = (json.dumps(rec, sort_keys=True) + "\n").encode()
+        if name in self._unrecorded and self._unrecorded[name] != data:
+            raise SweepOutputError(self.field, f" {self.out}: {self.dir / name} has the name of chunk {index} but "
+                                   "other content than this sweep computed for it, and the store's manifest does not "
+                                   "record it; it is not replaced: move it away or choose another --out")
         with signals_held():
+            if self.lock is not None:
+                self.lock.record({"chunk": str((self.dir / name).absolute())})
             write_file(self.dir / name, data, durable=False)  # the checksum catches a file torn by a crash
             try:
-                self._journal.write(line)
+                os.write(self._journal_fd, line)
             except OSError as e:
                 raise SweepWriteError(f"cannot write {self.dir / MANIFEST} ({_why(e)})") from None
             self.records[int(index)] = rec
@@ -440,7 +473,7 @@ class PartsStore:
             for index, chunk_id, n in chunks:
                 name = self.chunk_name(index, chunk_id)
                 try:
-                    data = (self.dir / name).read_bytes()
+                    data = read_store_file(self.dir / name) or b""
                 except OSError:
                     data = b""
                 if self._check(index, name, n, data) is not None:
@@ -463,20 +496,23 @@ class PartsStore:
         return bad, rows, counts
 
     def close(self) -> None:
-        try:
-            self._journal.close()
-        except OSError:
-            pass
+        if self._journal_fd >= 0:
+            try:
+                os.close(self._journal_fd)
+            except OSError:
+                pass
+            self._journal_fd = -1
+
+    def journal_fileno(self) -> int:
+        return self._journal_fd
 
     def remove(self) -> None:
-        """Delete this store's files and the folder; a folder holding other files is kept and reported."""
+        """Delete this store's files (the manifest and the chunks it records) and the folder; a folder holding
+        other files is kept and reported."""
         self.close()
-        for name in os.listdir(self.dir):
-            if _own_entry(name):
-                try:
-                    os.unlink(self.dir / name)
-                except OSError:
-                    pass
+        recorded = {rec["file"] for rec in self.records.values()}
+        for name in [*recorded, MANIFEST]:
+            files.remove_file_if(self.dir / name, lambda fd: True)
         try:
             self.dir.rmdir()
         except OSError as e:
