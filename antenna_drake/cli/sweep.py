@@ -160,15 +160,36 @@ def _metric_settings(args, names: list[str]) -> dict:
     return settings
 
 
-def _check_maps_folder(folder: str) -> None:
+#: Metric columns ``--maps`` draws: a first frequency (optional) and an actuator force (one of these metrics).
+MAPS_FORCE_METRICS = ("static_forces", "dynamic_forces")
+
+
+def _check_maps_folder(folder: str, force: bool) -> None:
+    """Refuse, before the sweep, a --maps folder whose workspace_maps.png cannot or must not be written."""
+    import stat
     from pathlib import Path
 
+    from antenna_drake.outputs.files import lstat_or_none, read_regular_prefix
+    from antenna_drake.outputs.formats import is_antenna_drake_png
+
+    if folder == "":
+        raise UsageError("--maps: must name a folder (got an empty string)")
     p = Path(folder)
-    if p.exists() and not p.is_dir():
+    st = lstat_or_none(p)
+    if st is not None and not stat.S_ISDIR(st.st_mode):
         raise UsageError(f"--maps {folder}: exists and is not a folder")
     png = p / "workspace_maps.png"
-    if png.is_symlink() or (png.exists() and not png.is_file()):
-        raise UsageError(f"--maps {folder}: {png} exists and is not a regular file")
+    st = lstat_or_none(png)
+    if st is None:
+        return
+    if not stat.S_ISREG(st.st_mode):
+        raise UsageError(f"--maps {folder}: {png} exists and is not a regular file (never replaced, even with "
+                         "--force)")
+    if not force:
+        raise UsageError(f"--maps {folder}: {png} exists; pass --force to replace it")
+    if not is_antenna_drake_png(read_regular_prefix(png, 1 << 16)):
+        raise UsageError(f"--maps {folder}: {png} exists and was not written by antenna-drake (no antenna-drake "
+                         "Software chunk); --force replaces only figures antenna-drake wrote: remove it yourself")
 
 
 def run(args) -> CommandResult:
@@ -214,8 +235,11 @@ def _run(args) -> CommandResult:
     if args.maps is not None and sorted(spec.names) != ["pitch_deg", "roll_deg"]:
         raise UsageError(f"--maps needs a sweep over exactly roll_deg and pitch_deg; this one sweeps "
                          f"{', '.join(spec.names)}")
+    if args.maps is not None and not set(MAPS_FORCE_METRICS) & {m.name for m in metrics}:
+        raise UsageError(f"--maps draws the actuator forces: give --metrics with {' or '.join(MAPS_FORCE_METRICS)} "
+                         f"(this sweep has {', '.join(m.name for m in metrics)})")
     if args.maps is not None:
-        _check_maps_folder(args.maps)
+        _check_maps_folder(args.maps, args.force)
     scenario = load_scenario_arg(args)
     import contextlib
 
@@ -243,7 +267,11 @@ def _run(args) -> CommandResult:
 
         from antenna_drake.plots.workspace_maps import plot_workspace_maps
 
-        maps = plot_workspace_maps(res.output_path, args.maps)
+        try:
+            maps = plot_workspace_maps(res.output_path, args.maps, replace=args.force)
+        except FileExistsError as e:
+            raise UsageError(f"--maps {args.maps}: {e.filename or args.maps} appeared during the sweep and is not "
+                             f"replaced; the sweep's result is {res.output_path}") from None
         plt.close(maps["figure"])
         d["map_files"] = maps["files"]
     d["metrics"] = [m.name for m in metrics]

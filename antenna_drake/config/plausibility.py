@@ -34,6 +34,8 @@ platform.mass_kg = 1e-300 kg is outside the allowed range [1e-06, 1e+06] kg (lig
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 
@@ -108,6 +110,45 @@ def check_model_file(url: str, E) -> None:
         raise E(f"{field}: not a model file; allowed: a package:// URL or a path ending in "
                 f"{', '.join(MODEL_SUFFIXES)}")
     check_regular_file(path, "model file", MAX_MODEL_FILE_BYTES, E, kind="an SDFormat file", source=field)
+    _check_referenced_files(Path(path), field, E, set())
+
+
+#: Deepest chain of model files including one another that is followed.
+MAX_INCLUDE_DEPTH = 16
+
+
+def _check_referenced_files(path: Path, field: str, E, seen: set, depth: int = 0) -> None:
+    """Every local file a model file names (``<include><uri>``, ``<uri>`` of meshes, URDF ``filename``) must be a
+    regular, bounded file too: Drake's parser would wait forever on a FIFO among them. Included model files are
+    checked the same way, to :data:`MAX_INCLUDE_DEPTH` levels."""
+    import xml.etree.ElementTree as ET
+
+    from antenna_drake.outputs.files import read_input_bytes
+
+    key = os.path.realpath(path)
+    if key in seen:
+        return
+    seen.add(key)
+    try:
+        root = ET.fromstring(read_input_bytes(path, f"{field}: {path}", MAX_MODEL_FILE_BYTES))
+    except ET.ParseError as e:
+        raise E(f"{field}: {path} is not an XML model file ({e})") from None
+    except ValueError as e:
+        raise E(str(e)) from None
+    refs = [el.text.strip() for el in root.iter() if el.tag == "uri" and el.text and el.text.strip()]
+    refs += [el.get("filename", "").strip() for el in root.iter() if el.get("filename")]
+    for ref in refs:
+        if "://" in ref and not ref.startswith("file://"):
+            continue  # package:// and model:// are resolved by Drake's package map, not read from here
+        target = Path(ref[len("file://"):] if ref.startswith("file://") else ref)
+        if not target.is_absolute():
+            target = path.parent / target
+        if target.is_dir():  # an SDFormat <include> may name a model folder; its model.sdf is what is read
+            target = target / "model.sdf"
+        check_regular_file(target, "model file", MAX_MODEL_FILE_BYTES, E, kind="a regular file",
+                           source=f"{field}: {path} refers to {ref}")
+        if target.suffix.lower() in MODEL_SUFFIXES and depth < MAX_INCLUDE_DEPTH:
+            _check_referenced_files(target, field, E, seen, depth + 1)
 
 
 def check_scenario(s) -> None:
@@ -124,6 +165,11 @@ def check_scenario(s) -> None:
         raise E(f"legs.stiffness_n_per_m = {k_leg:g} N/m is outside the allowed range [{MIN_STIFFNESS_N_PER_M:g}, "
                 f"1e+15] N/m")
     k_b = float(s.bushing.force_stiffness_n_per_m)
+    if k_b < k_leg and k_leg > 1e10:  # legs stiffer than any bushing the shipped scenarios use: name the legs
+        raise E(f"legs.stiffness_n_per_m = {k_leg:g} N/m is stiffer than the bushing that closes each leg "
+                f"(bushing.force_stiffness_n_per_m = {k_b:g} N/m): with that bushing legs.stiffness_n_per_m is "
+                f"allowed in [{MIN_STIFFNESS_N_PER_M:g}, {k_b:g}] N/m; for stiffer legs raise "
+                f"bushing.force_stiffness_n_per_m too (a stiff spherical joint, at most 1e+15 N/m)")
     if k_b < k_leg:
         raise E(f"bushing.force_stiffness_n_per_m = {k_b:g} N/m is softer than the legs it closes "
                 f"(legs.stiffness_n_per_m = {k_leg:g} N/m); a bushing stands for a stiff spherical joint: allowed "

@@ -92,11 +92,13 @@ def read_config_text(path: str | Path, what: str = "configuration file",
     """The UTF-8 text of a regular file of at most :data:`MAX_CONFIG_BYTES` bytes."""
     p = Path(path)
     check_regular_file(p, what, MAX_CONFIG_BYTES, error)
-    try:
-        with open(p, "rb") as f:
-            data = f.read(MAX_CONFIG_BYTES + 1)
-    except OSError as e:
-        raise error(f"{what} {p}: cannot be read ({e.strerror or e})") from None
+    from antenna_drake.outputs.errors import InputFileError
+    from antenna_drake.outputs.files import read_input_bytes
+
+    try:  # opened non-blocking and checked again: a FIFO put there after the check never blocks
+        data = read_input_bytes(p, f"{what} {p}", MAX_CONFIG_BYTES + 1)
+    except InputFileError as e:
+        raise error(str(e)) from None
     if len(data) > MAX_CONFIG_BYTES:
         raise error(f"{what} {p}: larger than the limit of {MAX_CONFIG_BYTES} bytes")
     return decode_config_bytes(data, f"{what} {p}", error)

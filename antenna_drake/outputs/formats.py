@@ -74,3 +74,44 @@ def to_json(obj, indent: int | None = 2, reasons: dict[str, str] | None = None) 
 
 def atomic_write_json(path: str | Path, obj) -> Path:
     return atomic_write_text(path, to_json(obj) + "\n")
+
+
+# ----------------------------------------------------------------------
+# Figures
+# ----------------------------------------------------------------------
+#: Text of the PNG ``Software`` chunk of every figure antenna-drake writes (how a later run recognises it).
+PNG_SOFTWARE_PREFIX = "antenna-drake"
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_software(data: bytes) -> str | None:
+    """The ``Software`` text of PNG bytes (a ``tEXt`` chunk before the image data), None when there is none."""
+    import struct
+
+    if not data.startswith(_PNG_SIGNATURE):
+        return None
+    pos = len(_PNG_SIGNATURE)
+    while pos + 8 <= len(data):
+        (length,), kind = struct.unpack(">I", data[pos:pos + 4]), data[pos + 4:pos + 8]
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"tEXt" and b"\x00" in body:
+            key, _, text = body.partition(b"\x00")
+            if key == b"Software":
+                return text.decode("latin-1")
+        if kind in (b"IDAT", b"IEND"):
+            return None
+        pos += 12 + length
+    return None
+
+
+def is_antenna_drake_png(data: bytes | None) -> bool:
+    """True when PNG bytes carry antenna-drake's ``Software`` chunk (the figures :func:`png_metadata` marks)."""
+    text = png_software(data or b"")
+    return text is not None and text.startswith(PNG_SOFTWARE_PREFIX)
+
+
+def png_metadata() -> dict:
+    """``metadata=`` of ``Figure.savefig`` that marks a PNG as antenna-drake's."""
+    from antenna_drake import __version__
+
+    return {"Software": f"{PNG_SOFTWARE_PREFIX} {__version__}"}

@@ -27,11 +27,12 @@ def plot_workspace_map(data, value: str, x: str = "roll_deg", y: str = "pitch_de
 
 
 def plot_workspace_maps(data, out_dir: str | Path | None = None, x: str = "roll_deg", y: str = "pitch_deg",
-                        where=None) -> dict:
+                        where=None, replace: bool = True) -> dict:
     """First natural frequency and maximum actuator force maps side by side.
 
     Returns ``{"figure": fig, "files": [...]}``; with ``out_dir`` the figure is
-    also written there as ``workspace_maps.png`` (atomically; the figure stays open).
+    also written there as ``workspace_maps.png`` (atomically; the figure stays open; with ``replace=False``
+    only when no file of that name is there).
     """
     import matplotlib.pyplot as plt
 
@@ -48,5 +49,5 @@ def plot_workspace_maps(data, out_dir: str | Path | None = None, x: str = "roll_
     fig.tight_layout()
     files = []
     if out_dir is not None:
-        files.append(str(save_png(fig, Path(out_dir) / "workspace_maps.png", dpi=120, close=False)))
+        files.append(str(save_png(fig, Path(out_dir) / "workspace_maps.png", dpi=120, close=False, replace=replace)))
     return {"figure": fig, "files": files}
