@@ -96,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
         guard.finish()
     if guard.entry_point and (guard.signum is not None or code in _SIGNAL_EXITS):
         _exit_after_signal(code)
+    if guard.entry_point:
+        _exit_after_signal(code)  # no interpreter teardown, during which a signal would end the process unreported
     return code
 
 
@@ -104,7 +106,12 @@ _SIGNAL_EXITS = (130, 143)
 
 
 def _exit_after_signal(code: int) -> None:
-    """End an interrupted process with ``code`` itself.
+    """End the process with ``code`` itself (every entry-point run, interrupted or not).
+
+    After the result is printed the signal handlers stay installed, but CPython's own teardown (modules,
+    pydrake's C++ objects: up to half a second) restores the default handlers first, so a signal then
+    ended the process with -2/-15 and no message; ending here, after the exit functions and a flush, leaves
+    no such window: a signal arriving now gives 128 + N and its one line.
 
     A SIGINT/SIGTERM that arrives during start-up (0.4-0.7 s into ``python -m antenna_drake.cli`` on a loaded
     machine, while pydrake is imported) can leave CPython's flag ``_Py_UnhandledKeyboardInterrupt`` set

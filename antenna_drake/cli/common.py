@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
 
 from antenna_drake.outputs.formats import to_json
@@ -35,12 +36,30 @@ class CommandResult:
     exit_code: int = 0
 
 
+def write_stdout(text: str) -> None:
+    """Write ``text`` to stdout completely, or raise BrokenPipeError when its reader went away.
+
+    A pipe's writer can be woken by its reader leaving after part of a large write; Python's buffered
+    stdout then reports the part as written and drops the rest silently. Writing the bytes to the file
+    descriptor in a loop sees the broken pipe (exit status 141 on the command line).
+    """
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a replaced stdout (tests, embedding): its own write
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    sys.stdout.flush()
+    data = memoryview(text.encode(sys.stdout.encoding or "utf-8", errors="replace"))
+    while data:
+        data = data[os.write(fd, data):]
+
+
 def emit(args, result: CommandResult) -> int:
     if getattr(args, "json", False):
-        sys.stdout.write(to_json(result.data) + "\n")
+        write_stdout(to_json(result.data) + "\n")
     else:
-        sys.stdout.write(result.text.rstrip("\n") + "\n")
-    sys.stdout.flush()
+        write_stdout(result.text.rstrip("\n") + "\n")
     return result.exit_code
 
 

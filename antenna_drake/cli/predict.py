@@ -57,6 +57,10 @@ def add_arguments(parser):
                         help="local worker processes of the sweep engine, [1, 256] (default 1)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
                         help="a dask.distributed scheduler (tcp://HOST:8786) instead of local processes")
+    parser.add_argument("--timeout-s", type=finite_float("--timeout-s", 0, 86400, lo_open=True), default=None,
+                        metavar="S",
+                        help="with --scheduler: how long to wait for the scheduler to answer, or with no worker "
+                             "connected, before stopping, (0, 86400] s (default 60)")
     parser.add_argument("--uncertainty", metavar="FILE.yaml", default=None,
                         help="the assumed quantities' distributions (default: the shipped "
                              "scenarios/uncertainty/paper_uncertainty.yaml)")
@@ -82,16 +86,38 @@ def run(args) -> CommandResult:
 
     if args.scheduler is not None and not args.scheduler.strip():
         raise UsageError("--scheduler: give a scheduler address such as tcp://HOST:8786")
+    if args.timeout_s is not None and args.scheduler is None:
+        raise UsageError(f"--timeout-s {args.timeout_s:g} applies to --scheduler only (local worker processes "
+                         "have no network wait); leave it out or give --scheduler")
+    scheduler = None
+    if args.scheduler is not None:
+        from antenna_drake.sweep.dask_client import SchedulerAddress, check_scheduler
+        from antenna_drake.sweep.errors import SweepSpecError
+
+        try:
+            check_scheduler(args.scheduler, None)
+        except SweepSpecError as e:
+            raise UsageError(e.message_for({"scheduler": "--scheduler", "security": "--scheduler"})) from None
+        if args.workers != 1:
+            raise UsageError("--workers applies to local runs; with --scheduler the cluster's workers are used")
+        scheduler = SchedulerAddress(args.scheduler, None, 60.0 if args.timeout_s is None else args.timeout_s)
     if args.samples is not None and args.method == "linearized":
         raise UsageError(f"--samples {args.samples} applies to --method montecarlo or both only (the linearised "
                          "prediction draws nothing); leave it out or choose --method montecarlo|both")
     if args.samples is None:
         args.samples = DEFAULT_SAMPLES
     load_scenario_arg(args)  # refuse a bad scenario or --set before any work
-    p = predict(args.study, args.scenario, overrides=args.overrides, uncertainty=args.uncertainty,
-                covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,
-                refit=False if args.no_refit else None, method=args.method, samples=args.samples, seed=args.seed,
-                workers=args.workers, scheduler=args.scheduler)
+    from antenna_drake.sweep.errors import SweepSpecError
+
+    try:
+        p = predict(args.study, args.scenario, overrides=args.overrides, uncertainty=args.uncertainty,
+                    covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,
+                    refit=False if args.no_refit else None, method=args.method, samples=args.samples, seed=args.seed,
+                    workers=args.workers, scheduler=scheduler)
+    except SweepSpecError as e:
+        if e.field != "scheduler":
+            raise
+        raise UsageError(e.message_for({"scheduler": "--scheduler"})) from None
     d = p.to_dict()
     d["scenario"] = args.scenario
     lines = [f"{d['title']} - scenario {args.scenario}, method {d['method']}, {d['samples']} draws (seed "

@@ -63,6 +63,10 @@ def default_simulator_config() -> SimulatorConfig:
                            use_error_control=False)
 
 
+#: Slowest pacing accepted (simulation time per wall-clock time), besides 0 (no pacing).
+MIN_REALTIME_RATE = 0.01
+
+
 @dataclasses.dataclass
 class SimulationConfig:
     """How a closed-loop run is simulated (the scenario and maneuver chosen elsewhere)."""
@@ -141,7 +145,12 @@ class SimulationConfig:
             v.boolean(c.use_error_control, "simulator_config.use_error_control")
             if not (math.isfinite(c.start_time) and c.start_time == 0.0):
                 raise ConfigError(f"simulator_config.start_time = {c.start_time!r} must be 0 (runs start at rest)")
-            v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            rate = v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            if 0.0 < rate < MIN_REALTIME_RATE:  # Drake sleeps in C++ between steps: no signal ends such a run
+                raise ConfigError(f"simulator_config.target_realtime_rate = {rate:g} is outside the allowed values "
+                                  f"0 (as fast as possible) or [{MIN_REALTIME_RATE:g}, 1e+06] (a pace slower than "
+                                  f"{MIN_REALTIME_RATE:g} x real time would sleep too long between steps to be "
+                                  f"interrupted)")
         if self.bushing_stiffness_n_per_m is not None:
             v.in_range(self.bushing_stiffness_n_per_m, "bushing_stiffness_n_per_m", 1e6, 1e13, "N/m")
         if self.leg_model:

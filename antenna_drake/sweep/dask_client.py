@@ -20,6 +20,7 @@ or ``security``.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import difflib
 import logging
 import os
@@ -37,6 +38,17 @@ SECURITY_KEYS = ("require_encryption", "tls_ca_file", "tls_ciphers", "tls_min_ve
                  "tls_worker_cert", "tls_worker_key")
 _FILE_KEYS = tuple(k for k in SECURITY_KEYS if k.endswith(("_file", "_cert", "_key")))
 _HOST = r"(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252}[A-Za-z0-9])?)"
+
+
+@dataclasses.dataclass(frozen=True)
+class SchedulerAddress:
+    """A scheduler to connect to, with how long every wait for it may take (s): what ``scheduler=`` of the
+    sweep engine accepts besides an address string and a ``distributed.Client``, so that a caller's
+    ``--timeout-s`` reaches the connection through layers that only pass ``scheduler`` on."""
+
+    address: str
+    security: str | Path | dict | None = None
+    timeout_s: float = 60.0
 
 
 def check_address(address: str) -> tuple[str, str]:
@@ -147,13 +159,66 @@ def quiet_distributed(restore: bool = True):
                 lg.setLevel(lv)
 
 
+def silence_half_built_clients() -> None:
+    """Keep a ``distributed.Client`` whose connection failed from printing a traceback when it is collected.
+
+    Such a client's ``__del__`` tries to close a connection that never existed and reports the timeout as an
+    "Exception ignored in Client.__del__" traceback, after the one line that already said why the connection
+    failed (a ``tls://`` address of a plain scheduler). Other unraisable exceptions keep Python's handling.
+    """
+    import sys
+
+    previous = sys.unraisablehook
+    if getattr(previous, "antenna_drake", False):
+        return
+
+    def hook(unraisable):
+        where = getattr(unraisable.object, "__qualname__", "")
+        module = getattr(unraisable.object, "__module__", "") or ""
+        if where == "Client.__del__" and module.startswith("distributed"):
+            return
+        previous(unraisable)
+
+    hook.antenna_drake = True  # type: ignore[attr-defined]
+    sys.unraisablehook = hook
+
+
 def connect(address: str, settings: dict | None, timeout_s: float):
-    """A ``distributed.Client`` on ``address``; SweepSpecError ``scheduler`` when it cannot connect."""
+    """A ``distributed.Client`` on ``address``; SweepSpecError ``scheduler`` when it cannot connect.
+
+    The whole connection (TCP, TLS and Dask's handshake) is bounded by ``timeout_s``: a scheduler address
+    that accepts connections but never answers is refused after that time. The attempt runs in a daemon
+    thread, which is abandoned when it does not finish in time.
+    """
+    import threading
+
     from distributed import Client
 
-    try:
-        return Client(address, timeout=f"{max(1.0, min(float(timeout_s), 30.0))}s",
-                      security=make_security(settings) if settings else None, set_as_default=False)
-    except (OSError, TimeoutError, ValueError, TypeError) as e:
+    box: dict = {}
+    timeout = max(1.0, min(float(timeout_s), 30.0))
+    silence_half_built_clients()
+
+    def attempt():
+        try:
+            box["client"] = Client(address, timeout=f"{timeout}s", set_as_default=False,
+                                   security=make_security(settings) if settings else None)
+        except BaseException as e:  # noqa: BLE001 - handed to the waiting thread
+            box["error"] = e
+        if box.get("abandoned") and "client" in box:
+            with contextlib.suppress(Exception):
+                box["client"].close(timeout=1)
+
+    t = threading.Thread(target=attempt, name="antenna-drake-dask-connect", daemon=True)
+    t.start()
+    t.join(float(timeout_s))
+    if t.is_alive():
+        box["abandoned"] = True
+        raise SweepSpecError("scheduler", f" {address}: the dask scheduler did not answer within {float(timeout_s):g} "
+                                          "s (--timeout-s); is it a Dask scheduler, and is it running?")
+    e = box.get("error")
+    if isinstance(e, (OSError, TimeoutError, ValueError, TypeError)):
         raise SweepSpecError("scheduler", f" {address}: cannot reach the dask scheduler "
                                           f"({' '.join(str(e).split()) or type(e).__name__})") from None
+    if e is not None:
+        raise e
+    return box["client"]

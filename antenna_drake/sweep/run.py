@@ -75,6 +75,8 @@ class _Dask:
         from antenna_drake.sweep import dask_client
 
         self.own = not hasattr(scheduler, "submit")
+        if isinstance(scheduler, dask_client.SchedulerAddress):
+            scheduler, security, timeout_s = scheduler.address, scheduler.security, scheduler.timeout_s
         if self.own:
             self.label, self.settings = dask_client.check_scheduler(scheduler, security)
             self.client = None
