@@ -114,10 +114,10 @@ def run(args) -> CommandResult:
                     covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,
                     refit=False if args.no_refit else None, method=args.method, samples=args.samples, seed=args.seed,
                     workers=args.workers, scheduler=scheduler)
-    except SweepSpecError as e:
-        if e.field != "scheduler":
+    except SweepSpecError as err:
+        if err.field != "scheduler":
             raise
-        raise UsageError(e.message_for({"scheduler": "--scheduler"})) from None
+        raise UsageError(err.message_for({"scheduler": "--scheduler"})) from None
     d = p.to_dict()
     d["scenario"] = args.scenario
     lines = [f"{d['title']} - scenario {args.scenario}, method {d['method']}, {d['samples']} draws (seed "
