@@ -96,8 +96,8 @@ def run(args) -> CommandResult:
 
         try:
             check_scheduler(args.scheduler, None)
-        except SweepSpecError as e:
-            raise UsageError(e.message_for({"scheduler": "--scheduler", "security": "--scheduler"})) from None
+        except SweepSpecError as err:
+            raise UsageError(err.message_for({"scheduler": "--scheduler", "security": "--scheduler"})) from None
         if args.workers != 1:
             raise UsageError("--workers applies to local runs; with --scheduler the cluster's workers are used")
         scheduler = SchedulerAddress(args.scheduler, None, 60.0 if args.timeout_s is None else args.timeout_s)
