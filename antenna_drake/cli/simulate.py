@@ -45,6 +45,8 @@ from antenna_drake.cli.common import (
     check_scenario_overrides,
     finite_float,
 )
+from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
+from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
 EXIT_HEALTH_FAILURE = 3
@@ -83,7 +85,39 @@ _FLAG_FIELDS = {
     "no_fk_check": ("--no-fk-check", ("health.check_forward_kinematics",)),
     "fast": ("--fast", ("mode",)),
     "plots": ("--plots/--no-plots", ("plots",)),
+    "frequency_ghz": ("--frequency-ghz", ("antenna.frequency_ghz",)),
 }
+
+
+def _model_error_fields() -> tuple[str, ...]:
+    from antenna_drake.config.model_error import FIELDS
+
+    return FIELDS
+
+
+def _apply_model_error_flags(run, args):
+    """``run`` with each ``--model-error KEY=VALUE`` applied (a --set of the same field beside it exits 2)."""
+    from antenna_drake.config.run import apply_run_override
+
+    given = args.model_error or []
+    seen: dict[str, str] = {}
+    for item in given:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not value.strip():
+            raise UsageError(f"--model-error {item}: give KEY=VALUE, e.g. leg_stiffness=-0.1")
+        if key not in _model_error_fields():
+            raise UsageError(f"--model-error {item}: unknown key {key!r}; allowed: {', '.join(_model_error_fields())}")
+        if key in seen:
+            raise UsageError(f"--model-error {seen[key]} and --model-error {item} both set model_error.{key}; "
+                             "give one of them")
+        seen[key] = item
+        for other in getattr(args, "overrides", []) or []:
+            k = ".".join(p.strip() for p in other.split("=", 1)[0].strip().split("."))
+            if k in ("model_error", f"model_error.{key}"):
+                raise UsageError(f"--model-error {item} and --set {other} both set model_error.{key}; give one of them")
+        run = apply_run_override(run, f"model_error.{key}={value.strip()}")
+    return run
 
 
 def _check_set_against_flags(args, item: str) -> None:
@@ -140,6 +174,10 @@ def add_arguments(parser):
                         help="sensors without random noise (quantisation and latency stay)")
     parser.add_argument("--model-scale", type=finite_float("--model-scale", 0.1, 10.0), default=None,
                         help="scale of the controller's platform/payload mass and inertia (model error), [0.1, 10]")
+    parser.add_argument("--model-error", action="append", default=None, metavar="KEY=VALUE", dest="model_error",
+                        help="a term of the controller's model error (repeatable), e.g. leg_stiffness=-0.1, "
+                             "joint_position_m=5e-5, payload_mass=0.2, leg_temperature_difference_k=5; keys: "
+                             + ", ".join(_model_error_fields()) + " (docs/model_error_and_friction.md)")
     parser.add_argument("--bushing-stiffness", type=finite_float("--bushing-stiffness", 1e6, 1e13), default=None,
                         metavar="N_PER_M", help="bushing stiffness of the simulated plant, N/m, [1e6, 1e13] "
                                                 "(default: chosen from the model by the closure-separation rule)")
@@ -164,8 +202,14 @@ def add_arguments(parser):
                         help="also write the PNG plots tracking_error.png, actuator_forces.png (about 1 s more; "
                              "default: no, or the run file's 'plots')")
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="no PNG plots (the default)")
-    parser.add_argument("--progress", action="store_true",
-                        help="print the simulated time on stderr every 0.1 s of simulated time")
+    add_frequency_argument(parser)
+    add_progress_arguments(parser, progress_help="show the simulated time, the speed against real time and the "
+                                                  "time left on stderr even when it is not a terminal (a line every "
+                                                  "0.1 s of simulated time; default: a bar on a terminal, unless "
+                                                  "--json)")
+    parser.add_argument("--model", choices=["full", "linear"], default="full",
+                        help="full: the Drake simulation (default); linear: the sampled loop linearized along the "
+                             "maneuver, far faster, with the nonlinear terms it leaves out listed in its output")
     parser.add_argument("--meshcat", action="store_true",
                         help="add a Meshcat visualizer and write animation.html to --out (off by default)")
     add_json_argument(parser)
@@ -227,6 +271,7 @@ def resolve_run(args):
                                           noise=False if args.no_sensor_noise else s.noise)
     if args.model_scale is not None:
         run.model_scale = args.model_scale
+    run = _apply_model_error_flags(run, args)
     if args.bushing_stiffness is not None:
         run.bushing_stiffness_n_per_m = args.bushing_stiffness
     h = run.health
@@ -259,6 +304,8 @@ def resolve_run(args):
             run = apply_run_override(run, item)
         else:
             scenario_sets.append(item)
+    if args.frequency_ghz is not None:  # the antenna's frequency: a scenario field (antenna.frequency_ghz)
+        scenario_sets.append(f"antenna.frequency_ghz={args.frequency_ghz!r}")
     run.scenario_overrides = scenario_sets
     if args.seed is not None:  # also a wind section made by --set wind.KEY=...
         if run.wind is None:
@@ -305,11 +352,13 @@ def run(args) -> CommandResult:
     maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)
     check_run(cfg, maneuver.move_duration_s)
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    if getattr(args, "model", "full") == "linear":
+        from antenna_drake.cli.simulate_linear import run_linear
+
+        return run_linear(args, cfg, scenario, maneuver)
     options = {k: v for k, v in vars(args).items() if not k.startswith("_")}
-    progress = None
-    if args.progress:
-        def progress(t_s, duration_s):
-            print(f"simulate: t = {t_s:.3f} s of {duration_s:.3f} s", file=sys.stderr, flush=True)
+    bar = SimulatedTimeProgress(None, enabled=progress_enabled(args))
+    progress = bar.update_time if bar.enabled else None
 
     failure = None
     stop = StopRequest()
@@ -325,12 +374,16 @@ def run(args) -> CommandResult:
                 meshcat = StartMeshcat()
             try:
                 result = simulate_run(cfg, scenario, maneuver, meshcat=meshcat, stop=stop, progress=progress)
+                bar.update_time(float(result.summary.get("simulated_time_s", bar.done)))
             except (SimulationHealthError, SimulationInterrupted) as e:
                 result, failure = e.result, e.failure
+            finally:
+                bar.close()
             if failure is not None and had_content:
                 stage.target = free_sibling(out, ".incomplete")  # never replace results by an incomplete run
             names = write_results(result, stage.path, scenario, plots=cfg.plots, run_yaml=run_to_yaml(cfg),
-                                  extra_metadata={"model_scale": cfg.model_scale, "command": "simulate",
+                                  extra_metadata={"model_scale": cfg.model_scale,
+                                                  "model_error": cfg.model_error.as_dict(), "command": "simulate",
                                                   "options": options})
             if meshcat is not None:
                 names["animation"] = write_animation_html(meshcat, stage.path / "animation.html")
@@ -362,12 +415,13 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
             "max_actuator_force_n", "max_commanded_force_n", "saturated", "wall_time_s", "real_time_factor",
             "max_tracking_error_rpy_deg", "final_tracking_error_rpy_deg", "simulated_time_s",
             "max_actuator_speed_m_s", "max_spring_deflection_m", "max_estimation_error_deg",
-            "bushing_stiffness_n_per_m")
+            "bushing_stiffness_n_per_m", "saturated_fraction", "limit_cycle", *POINTING_KEYS)
     data = {k: s[k] for k in keys if k in s}
     wind = cfg.wind
     data.update({"scenario": scenario.name, "maneuver": maneuver.name, "leg_model": setup["leg_model"],
                  "controller": setup["controller"], "law": setup["controller"], "wind": wind is not None,
                  "wind_speed_m_s": None if wind is None else wind.mean_speed_m_s, "model_scale": cfg.model_scale,
+                 "model_error": cfg.model_error.as_dict(),
                  "sensor_noise": cfg.sensors.noise, "derived_gains": setup.get("derived_gains", {}),
                  "mode": s.get("mode"), "integrator": setup.get("integrator"),
                  "complete": failure is None, "failure": None if failure is None else failure.as_dict(),
@@ -376,9 +430,10 @@ def _report(result, failure, cfg, scenario, maneuver, dest, files, stop) -> Comm
         f"scenario {scenario.name}, maneuver {maneuver.name} ({maneuver.description}), controller "
         f"{setup['controller']}, legs {setup['leg_model']}"
         + ("" if wind is None else f", wind {wind.mean_speed_m_s:g} m/s"),
+        *pointing_lines(s),
         "max tracking error    roll/pitch/yaw " + " / ".join(f"{v:.3g}" for v in s["max_tracking_error_rpy_deg"])
-        + " deg",
-        f"final tracking error {s['final_tracking_error_deg']:.3g} deg",
+        + " deg (largest component " + f"{s['max_tracking_error_deg']:.3g} deg)",
+        f"final tracking error {s['final_tracking_error_deg']:.3g} deg (largest component, last sample)",
         f"max position error   {1e3 * s['max_position_error_m']:.4g} mm",
         f"max actuator force   {s['max_actuator_force_n']:.6g} N" + ("  (SATURATED)" if s["saturated"] else ""),
         f"wall time            {s['wall_time_s']:.3g} s for {s['simulated_time_s']:.3g} s simulated "

@@ -32,6 +32,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
+from antenna_drake.config.antenna import AntennaConfig
 from antenna_drake.config.controllers import ControllerConfigUnion
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
@@ -164,10 +165,33 @@ class ActuatorParams:
     coulomb_friction_n: float = 300.0
     # Speed below which Coulomb friction is smoothed (a linear ramp to +-coulomb_friction_n), m/s.
     coulomb_smoothing_speed_m_s: float = 1.0e-3
+    # Friction model of the drives (antenna_drake.control.actuators): "smoothed_coulomb" (the Coulomb force on
+    # a linear ramp below coulomb_smoothing_speed_m_s; no stiction) or "lugre" (LuGre: a bristle state, stiction
+    # and a Stribeck curve; it sticks). Viscous friction is the screw's in both.
+    friction_model: str = "smoothed_coulomb"
+    # Breakaway (static) friction force of the lugre model, N (at least coulomb_friction_n).
+    stiction_friction_n: float = 450.0
+    # Stribeck speed of the lugre model: the friction falls from stiction to Coulomb over about this speed, m/s.
+    stribeck_speed_m_s: float = 1.0e-3
+    # Bristle stiffness sigma_0 of the lugre model (the presliding stiffness at the nut), N/m.
+    bristle_stiffness_n_per_m: float = 5.0e6
+    # Bristle damping sigma_1 of the lugre model, N s/m.
+    bristle_damping_n_s_per_m: float = 1.0e4
     # Largest nut speed the drive allows, m/s.
     speed_limit_m_s: float = 0.25
     # Time constant of the drive's force (current) loop, a first-order lag, s.
     drive_time_constant_s: float = 5.0e-4
+    # Force envelope of the drive (antenna_drake.drive_envelope): "force_limit" (+-legs.force_limit_n at any
+    # speed) or "torque_speed" (peak torque to the corner speed, then the bus-voltage line to zero at no-load).
+    drive_envelope: str = "force_limit"
+    # Peak motor torque, N m (0: legs.force_limit_n at the nut).
+    motor_peak_torque_n_m: float = 0.0
+    # Rated (continuous) motor torque, N m (0: the peak torque); a sizing figure, not a limit in the simulation.
+    motor_rated_torque_n_m: float = 0.0
+    # Motor speed up to which the peak torque is available (torque_speed), rpm.
+    motor_corner_speed_rpm: float = 750.0
+    # Motor speed at which the bus voltage leaves no torque, the end of the torque-speed line (torque_speed), rpm.
+    motor_no_load_speed_rpm: float = 1050.0
 
     @property
     def transmission_rad_per_m(self) -> float:
@@ -252,6 +276,8 @@ class Scenario:
     gravity_m_s2: list[float] = field(default_factory=lambda: [0.0, 0.0, -9.81])
     # A controller for this mechanism (optional; a run file or --controller takes precedence).
     controller: ControllerConfigUnion | None = None
+    # The reflector: dish diameter, frequency, boresight axis, and the pointing requirement they give.
+    antenna: AntennaConfig = field(default_factory=AntennaConfig)
 
     # ------------------------------------------------------------------
     def geometry(self) -> kin.Geometry:
@@ -424,7 +450,7 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     return yaml_dump_typed(scenario)
 
 
-__all__ = ["ActuatorParams", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
+__all__ = ["ActuatorParams", "AntennaConfig", "BodyInertia", "BushingParams", "DEFAULT_SCENARIO", "JointLayout", "JointLimits",
            "LEG_MODELS", "LegParams", "LinkParams", "ModelConfig", "PayloadParams", "Scenario", "ScenarioError",
            "apply_overrides", "inertia_matrix", "layout_joint_positions", "load_scenario", "resolve_scenario_path",
            "scenario_dir", "scenario_from_yaml_string", "scenario_to_yaml", "shipped_scenarios", "validate_inertia",
