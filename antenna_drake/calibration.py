@@ -279,6 +279,34 @@ def covariance_path(scenario_path: str | Path) -> Path:
     return folder / f"{stem}.covariance.yaml"
 
 
+#: The comment line that pairs a fitted scenario file with its covariance file.
+FIT_ID_PREFIX = "# fit id: "
+
+
+def fit_id_line(scenario_text: str) -> str:
+    """The last line of a fitted scenario file and of its covariance: an id derived from the scenario's text."""
+    import hashlib
+
+    return f"{FIT_ID_PREFIX}{hashlib.sha256(scenario_text.encode()).hexdigest()[:16]}\n"
+
+
+def fit_id(path: str | Path) -> str | None:
+    """The fit id a scenario or covariance file written by ``calibrate --out`` ends with (None without one)."""
+    from antenna_drake.outputs.files import read_regular_prefix
+
+    data = read_regular_prefix(path, 1 << 24) or b""
+    last = data.rstrip(b"\n").rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace")
+    return last[len(FIT_ID_PREFIX):].strip() if last.startswith(FIT_ID_PREFIX) else None
+
+
+def check_fit_pair(scenario_path: str | Path, cov_path: str | Path) -> None:
+    """CalibrationError when both files carry fit ids and they differ (a pair from two different fits)."""
+    a, b = fit_id(scenario_path), fit_id(cov_path)
+    if a is not None and b is not None and a != b:
+        raise CalibrationError(f"{cov_path} belongs to another fit than {scenario_path} (fit id {b}, the scenario's "
+                               f"is {a}); run antenna-drake calibrate --out again, or give --covariance")
+
+
 def covariance_record(result: CalibrationResult, scenario_name: str, pose_rpy_deg=(0.0, 0.0, 0.0),
                       description: str = ""):
     """The :class:`~antenna_drake.config.uncertainty.CalibrationCovariance` of a fit (CalibrationError without full rank)."""
@@ -292,7 +320,8 @@ def covariance_record(result: CalibrationResult, scenario_name: str, pose_rpy_de
         description=description or (f"linearised covariance of ln p = sigma^2 (S^T S)^-1 at the fit, sigma = "
                                     f"{result.frequency_uncertainty_rel:g} relative per target frequency"),
         parameters=list(result.parameter_names),
-        values=[float(result.fitted[n]) for n in result.parameter_names],
+        # as the fitted scenario reports them: a relative parameter (mass_scale) reads 1 there, its fit baked in
+        values=[float(get_parameter(result.scenario, n)) for n in result.parameter_names],
         target_hz=[float(x) for x in result.target_hz],
         fitted_hz=[float(x) for x in result.fitted_hz],
         pose_rpy_deg=[float(x) for x in pose_rpy_deg],
@@ -317,4 +346,5 @@ def __getattr__(name):
 
 
 __all__ = ["calibrate", "CalibrationResult", "CalibrationError", "known_parameters", "set_parameters",
-           "get_parameter", "default_frequency_model", "ScenarioError", "covariance_path", "covariance_record"]
+           "get_parameter", "default_frequency_model", "ScenarioError", "covariance_path", "covariance_record",
+           "fit_id", "fit_id_line", "check_fit_pair"]

@@ -59,6 +59,7 @@ def parse_targets(text: str) -> list[float]:
 
 def parse_params(items: list[str]) -> dict[str, tuple[float, float]]:
     from antenna_drake.calibration import known_parameters
+    from antenna_drake.parameters import PARAMETERS
 
     if not items:
         raise UsageError("--param: give at least one NAME=LO:HI (known: " + ", ".join(known_parameters()) + ")")
@@ -76,6 +77,12 @@ def parse_params(items: list[str]) -> dict[str, tuple[float, float]]:
             raise UsageError(f"--param {item}: LO and HI must be numbers") from None
         if not (math.isfinite(lo_v) and math.isfinite(hi_v) and 0 < lo_v < hi_v):
             raise UsageError(f"--param {item}: bounds must satisfy 0 < LO < HI < inf")
+        p = PARAMETERS[name]
+        for which, value in (("LO", lo_v), ("HI", hi_v)):
+            if not ((value > p.lo if p.lo_open else value >= p.lo) and value <= p.hi):
+                lb = "(" if p.lo_open else "["
+                raise UsageError(f"--param {item}: {which} = {value:g} is outside the allowed range of {name} "
+                                 f"{lb}{p.lo:g}, {p.hi:g}] ({p.meaning})")
         out[name] = (lo_v, hi_v)
     return out
 
@@ -98,12 +105,19 @@ def _check_outputs(args) -> None:
 
 
 def _write_outputs(args, res, scenario, targets, params) -> str | None:
-    """Write the scenario and its covariance (atomically); return the covariance path (None without full rank)."""
+    """Write the scenario and its covariance together; return the covariance path (None without full rank).
+
+    Both files are written to temporaries first and put in place with SIGINT/SIGTERM held: the covariance
+    first (or, for a fit without full rank, the previous fit's covariance removed), then the scenario. Both
+    carry the same fit id (:func:`antenna_drake.calibration.fit_id`), so a pair torn by a SIGKILL between the
+    two renames is refused by ``predict`` rather than mixed.
+    """
     import dataclasses
 
-    from antenna_drake.calibration import covariance_path, covariance_record
+    from antenna_drake.calibration import covariance_path, covariance_record, fit_id_line
     from antenna_drake.config.uncertainty import covariance_to_yaml
-    from antenna_drake.outputs.files import atomic_write_text
+    from antenna_drake.outputs.files import AtomicFile, remove_file_if
+    from antenna_drake.outputs.signals import signals_held
     from antenna_drake.scenario import scenario_to_yaml
 
     out = Path(args.out)
@@ -120,10 +134,25 @@ def _write_outputs(args, res, scenario, targets, params) -> str | None:
         if np.all(np.isfinite(res.log_covariance)):
             cov_text = covariance_to_yaml(covariance_record(res, name, (args.roll_deg, args.pitch_deg, 0.0)),
                                           f"Written by antenna-drake calibrate: covariance of the fit of {out.name}")
-    atomic_write_text(out, scenario_text)
-    if cov_text is None:
-        return None
-    return str(atomic_write_text(covariance_path(out), cov_text))
+    tag = fit_id_line(scenario_text)
+    scenario_text += tag
+    cov = covariance_path(out)
+    pending = [(AtomicFile(out), scenario_text)]
+    if cov_text is not None:
+        pending.insert(0, (AtomicFile(cov), cov_text + tag))
+    try:
+        for f, text in pending:
+            f.write(text.encode())
+        with signals_held():
+            if cov_text is None:  # the previous fit's covariance must not outlive it (claimed and checked as ours)
+                remove_file_if(cov, lambda fd: True)
+            for f, _ in pending:
+                f.commit()
+    except BaseException:
+        for f, _ in pending:
+            f.abort()
+        raise
+    return None if cov_text is None else str(cov)
 
 
 def run(args) -> CommandResult:

@@ -185,7 +185,7 @@ def default_uncertainty_path() -> Path:
 
 def scenario_covariance(scenario_name_or_path: str | None, config):
     """The calibration covariance of a scenario (or None) and where it came from, as ``config`` says."""
-    from antenna_drake.calibration import covariance_path
+    from antenna_drake.calibration import check_fit_pair, covariance_path
     from antenna_drake.config.uncertainty import load_covariance
     from antenna_drake.scenario import DEFAULT_SCENARIO, resolve_scenario_path
 
@@ -194,8 +194,12 @@ def scenario_covariance(scenario_name_or_path: str | None, config):
         return None, "none"
     if choice:
         return load_covariance(choice), choice
-    path = covariance_path(resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO))
-    return (load_covariance(path), str(path)) if path.is_file() else (None, "none (no covariance file)")
+    scenario_path = resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO)
+    path = covariance_path(scenario_path)
+    if not path.is_file():
+        return None, "none (no covariance file)"
+    check_fit_pair(scenario_path, path)
+    return load_covariance(path), str(path)
 
 
 def config_for_study(config, study_parameters):
