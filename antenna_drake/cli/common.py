@@ -85,6 +85,17 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout and nothing else")
 
 
+def nonempty_text(name: str, what: str):
+    """An argparse type: text that is not empty or blank (an empty value would silently mean "none")."""
+
+    def parse(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"{name} must name {what}; got an empty string")
+        return text
+
+    return parse
+
+
 def finite_float(name: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open=False, hi_open=False):
     """An argparse type: a finite float in [lo, hi] (open ends where asked), naming the option."""
 

@@ -61,10 +61,12 @@ def add_arguments(parser):
                         default=HARMONIC_FORCE_N,
                         help=f"force amplitude, N, in (0, {MAX_AMPLITUDE_N:g}] (default {HARMONIC_FORCE_N:g})")
     parser.add_argument("--damping-ratio", type=finite_float("--damping-ratio", 0.0, 1.0, hi_open=True),
-                        default=MODAL_DAMPING_RATIO,
-                        help=f"modal damping ratio in [0, 1) (default {MODAL_DAMPING_RATIO:g})")
+                        default=None,
+                        help=f"modal damping ratio in [0, 1) (default {MODAL_DAMPING_RATIO:g}); not with "
+                             f"--physical-damping")
     parser.add_argument("--physical-damping", action="store_true",
-                        help="use the plant's own dampers instead of a modal damping ratio")
+                        help="use the plant's own dampers instead of a modal damping ratio (not with "
+                             "--damping-ratio)")
     # Its upper bound is the range check: --f-min-hz < --f-max-hz <= MAX_FREQUENCY_HZ.
     parser.add_argument("--f-min-hz", type=finite_float("--f-min-hz", 0.0, math.inf), default=0.0,
                         help="lowest frequency, Hz, >= 0 and < --f-max-hz (default 0)")
@@ -80,8 +82,14 @@ def add_arguments(parser):
 
 
 def run(args) -> CommandResult:
+    from antenna_drake.analysis.defaults import MODAL_DAMPING_RATIO
     from antenna_drake.analysis.frf import default_f_max_hz, harmonic_response
 
+    if args.physical_damping and args.damping_ratio is not None:
+        raise UsageError(f"--damping-ratio {args.damping_ratio:g} applies to modal damping; --physical-damping uses "
+                         "the plant's own dampers: give one of them")
+    if args.damping_ratio is None:
+        args.damping_ratio = MODAL_DAMPING_RATIO
     if args.f_max_hz is not None and not args.f_min_hz < args.f_max_hz:
         raise UsageError(f"--f-min-hz {args.f_min_hz:g} must be < --f-max-hz {args.f_max_hz:g} "
                          f"(the frequency range must be non-empty)")

@@ -44,6 +44,7 @@ from antenna_drake.cli.common import (
     add_scenario_argument,
     check_scenario_overrides,
     finite_float,
+    nonempty_text,
 )
 from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
@@ -140,7 +141,7 @@ def add_arguments(parser):
     add_scenario_argument(parser)
     from antenna_drake.config.run import shipped_run_names
 
-    parser.add_argument("--config", default=None, metavar="RUN.yaml",
+    parser.add_argument("--config", default=None, metavar="RUN.yaml", type=nonempty_text("--config", "a run file"),
                         help="a run file (scenario, maneuver, controller, wind, sensors, simulator_config, health) "
                              f"or a shipped run's name ({', '.join(shipped_run_names())}); flags override it")
     parser.add_argument("--maneuver", default=None, choices=list(MANEUVERS),

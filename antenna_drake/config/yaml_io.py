@@ -426,6 +426,9 @@ def explain_yaml_error(e: Exception) -> str:
         return f"wrong type: {msg} (every numeric field takes a number in the unit its name ends in)"
     if msg.startswith("Expected a"):
         return f"wrong type: {msg}"
+    if "expected a mapping node, but found scalar" in msg:
+        return ("wrong type: a section was given a single value; a tag names a section's type and needs its "
+                "fields after it, e.g. !CascadeControllerConfig {} for that type's defaults")
     if "object is not iterable" in msg:
         return f"wrong type: a list was expected where a single value was given ({msg})"
     return f"{type(e).__name__}: {msg}"
