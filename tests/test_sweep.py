@@ -402,7 +402,11 @@ def test_cli_sweep_interrupted_by_ctrl_c_resumes_from_its_finished_chunks(tmp_pa
     grid = ["--grid", "roll_deg=-20:20:21", "--grid", "pitch_deg=-20:20:21"]  # 441 samples, 111 chunks of 4
     cmd = [sys.executable, "-m", "antenna_drake.cli", "sweep", *grid, "--out", str(out), "--workers", "2",
            "--chunk-size", "4", "--metrics", "modal"]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # SIGINT at its default disposition in the child, as for a terminal's foreground job: a test runner started
+    # in the background by a non-interactive shell has SIGINT ignored, the child inherits that, and a signal
+    # ignored at start stays ignored (antenna_drake.cli.guard), so the sweep then ran to its end with exit 0
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.monotonic()
     while len(list(sw.parts_dir(out).glob("chunk-*.csv"))) < 3 and time.monotonic() - t0 < 60:
         time.sleep(0.005)
