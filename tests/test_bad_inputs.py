@@ -442,7 +442,10 @@ def test_bad_api_input(call, message):
 
 
 def test_corpus_size():
-    assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) >= 150
+    """The whole bad-input corpus (this file and tests/test_bad_inputs_files.py) holds at least 250 cases."""
+    import test_bad_inputs_files as files
+
+    assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) + len(files.CASES) + len(files.API_CASES) >= 250
 
 
 def test_calibrate_cli_reports_a_bad_fit_with_status_3(tmp_path, capsys):

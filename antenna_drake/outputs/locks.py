@@ -119,6 +119,11 @@ class OutputLock:
                     if e.errno == errno.ELOOP:
                         raise refuse(f"its lock file {self.path} is a symbolic link; antenna-drake never writes "
                                      "through links: remove it", False) from None
+                    st = files.lstat_or_none(self.path)
+                    if st is not None and not stat.S_ISREG(st.st_mode):
+                        raise refuse(f"{self.path} (the name of its lock file) is {files.kind_of(st.st_mode)}; it "
+                                     "is never written or removed: remove it yourself or choose another path",
+                                     False) from None
                     raise refuse(f"cannot open its lock file {self.path} ({why(e)})", False) from None
             except OSError as e:
                 raise refuse(f"cannot create its lock file {self.path} ({why(e)})", False) from None

@@ -235,9 +235,9 @@ def _same_sweep_parts(out: Path, header: dict) -> bool:
     """True when ``out``'s parts folder belongs to this very sweep (a rerun may then replace ``out``)."""
     import json
 
-    try:
-        with open(store.parts_dir(out) / store.MANIFEST, "rb") as f:
-            head = json.loads(f.readline().decode("utf-8"))
+    try:  # never blocks on a FIFO, never follows a link (the store refuses both later, naming them)
+        data = store.read_store_file(store.parts_dir(out) / store.MANIFEST) or b""
+        head = json.loads(data.split(b"\n", 1)[0].decode("utf-8"))
     except (OSError, ValueError, UnicodeDecodeError):
         return False
     return isinstance(head, dict) and head.get("format") == store.FORMAT and all(

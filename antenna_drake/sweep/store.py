@@ -256,10 +256,12 @@ class PartsStore:
             problem = self._load()
             if problem is None:
                 self._forget_unrecorded_of_killed_run()
-            elif not self._entries(exclude_manifest=True):
-                self._discard()  # an empty start (killed before its manifest was written): nothing to keep
+            elif not self._entries():
+                self._discard()  # an empty folder (killed before its manifest was written): nothing to keep
             else:
                 foreign = self._unrecognised()
+                if MANIFEST in self._entries() and not self._manifest_recognised():
+                    foreign.append(MANIFEST)  # damaged beyond recognition: it may not be antenna-drake's
                 if not force or foreign:
                     extra = (f"; it also holds files antenna-drake did not write ({', '.join(sorted(foreign)[:3])}), "
                              "so it is never removed automatically" if foreign else "; pass --force to discard it")
@@ -324,11 +326,20 @@ class PartsStore:
                 if files.remove_file_if(Path(p), lambda fd: True):
                     self.notify(f"removed {p}: a killed run wrote it without recording it")
 
+    def _manifest_recognised(self) -> bool:
+        """True when the manifest's first line is a sweep manifest header (of this or another sweep)."""
+        try:
+            data = read_store_file(self.dir / MANIFEST) or b""
+            head = json.loads(data.split(b"\n", 1)[0].decode("utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            return False
+        return isinstance(head, dict) and head.get("format") == FORMAT
+
     def _discard(self) -> None:
         """Remove the manifest and the chunk files (recognised by their content), then the folder if empty."""
         strangers = set(self._unrecognised())
         for n in self._entries():
-            if n == MANIFEST or (_CHUNK_RE.fullmatch(n) and n not in strangers):
+            if (n == MANIFEST and self._manifest_recognised()) or (_CHUNK_RE.fullmatch(n) and n not in strangers):
                 files.remove_file_if(self.dir / n, lambda fd: True)
         self.records = {}
         try:
