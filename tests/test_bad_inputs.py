@@ -212,7 +212,7 @@ CLI_CASES = [
     (["simulate", "--out", ""], r"--out: must name a folder \(got an empty string\)"),
     (["simulate", "--out", "{tmp}/fifo"], r"--out .*fifo: exists and is not a folder \(a file, FIFO, socket or device is never replaced, even with --force\)"),
     (["simulate", "--out", "{tmp}/link", "--force"], r"--out .*link: is a symbolic link; antenna-drake writes only real folders"),
-    (["simulate", "--out", "{tmp}/foreign_run", "--force"], r"--out .*foreign_run: was not written by antenna-drake \(it has no \.antenna-drake-output\.json marker\)"),
+    (["simulate", "--out", "{tmp}/foreign_run", "--force"], r"--out .*foreign_run: was not written by antenna-drake \(it has no \.antenna-drake-output\.json marker of its own"),
     (["simulate", "--out", "{tmp}/foreign_run"], r"--out .*foreign_run: folder is not empty; choose another folder or pass --force to overwrite"),
     (["simulate", "--out", "{tmp}/plain/run"], r"--out .*plain/run: .*plain is not a folder"),
     (["simulate", "--out", "/"], r"--out /: is the root folder; give a folder below it"),
