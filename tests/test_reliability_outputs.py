@@ -286,3 +286,41 @@ def test_signals_during_an_in_process_call_restore_the_callers_handlers(capsys):
     assert main(["info", "--json"]) == 0
     capsys.readouterr()
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+@pytest.mark.parametrize("old,new,names", [
+    ("antenna_drake.io", "antenna_drake.outputs.folders", ["staged_output_dir", "check_output_dir", "OutputLock"]),
+    ("antenna_drake.io", "antenna_drake.outputs.files", ["atomic_write_text", "atomic_write_bytes"]),
+    ("antenna_drake.io", "antenna_drake.outputs.formats", ["to_json", "finite_data", "atomic_write_json"]),
+    ("antenna_drake.output_folders", "antenna_drake.outputs.folders", ["MARKER", "foreign_entries", "make_parents"]),
+    ("antenna_drake.signals", "antenna_drake.outputs.signals", ["signals_held", "HeldExtensionImports"]),
+    ("antenna_drake.metadata", "antenna_drake.outputs.metadata", ["run_metadata", "package_versions"]),
+])
+def test_old_output_modules_warn_and_give_the_same_objects(old, new, names):
+    code = (f"import warnings, importlib\nwarnings.simplefilter('error', DeprecationWarning)\n"
+            f"try:\n    importlib.import_module({old!r})\nexcept DeprecationWarning as w:\n    print(w)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert f"{old} is deprecated. Use {new.rsplit('.', 1)[0] if old == 'antenna_drake.io' else new}" in r.stdout
+    import importlib
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        o = importlib.import_module(old)
+    n = importlib.import_module(new)
+    for name in names:
+        assert getattr(o, name) is getattr(n, name), name
+
+
+def test_the_package_imports_no_old_output_module():
+    """Only the shims themselves name the old paths; every package module imports antenna_drake.outputs."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "antenna_drake"
+    shims = {root / "io.py", root / "output_folders.py", root / "signals.py", root / "metadata.py"}
+    old = re.compile(r"^\s*(from antenna_drake(\.io|\.output_folders|\.signals|\.metadata) import|"
+                     r"from antenna_drake import .*\b(io|output_folders|signals|metadata)\b|"
+                     r"import antenna_drake\.(io|output_folders|signals|metadata)\b)", re.M)
+    users = [str(p.relative_to(root)) for p in root.rglob("*.py") if p not in shims and old.search(p.read_text())]
+    assert users == []
