@@ -143,11 +143,12 @@ def workspace_study() -> Study:
 
 
 def control_study(controller_scenario=None, duration_s: float | None = None) -> Study:
-    """The closed-loop tracking of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
+    """The closed-loop pointing of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
 
-    The plant is each draw; the controller's model ``controller_scenario`` (the
-    nominal scenario, as :func:`predict` sets it: a controller designed for the
-    assumed values flying the uncertain mechanism).
+    The plant is each draw. The controller is designed for ``controller_scenario`` (None, as :func:`predict`
+    sets it: for each drawn mount itself, the mount as built and surveyed) and is told it wrong by the draw's
+    model error (the ``model_error_*`` quantities). A fixed ``controller_scenario`` instead makes every
+    difference between it and the draw a model error too (the assumed geometry's ranges are centimetres).
     """
     from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
 
@@ -158,8 +159,11 @@ def control_study(controller_scenario=None, duration_s: float | None = None) -> 
              "max_tracking_error_deg": "the largest roll/pitch/yaw component"}
     entries = [Entry(f"control.{c}", c, units[c], note=notes.get(c, "")) for c in metric.columns]
     return Study("control", "Closed-loop pointing of the paper maneuver", metric, entries, dict(STUDY_PARAMETERS),
-                 notes=["the controller's model error (model_error_* quantities) drawn beside the plant's assumed "
-                        "quantities; joint displacements in the directions of seed 0"])
+                 notes=["the controller is designed for each drawn mount and told it wrong by the drawn model error "
+                        "(model_error_* quantities); joint displacements in the directions of seed 0"
+                        if controller_scenario is None else
+                        "the controller is designed for one fixed mount: every difference of a draw from it is a "
+                        "model error, beside the model_error_* quantities"])
 
 
 def make_study(name: str, **options) -> Study:
@@ -226,7 +230,7 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
 
     scenario = load_scenario(scenario_name_or_path, overrides)
     if isinstance(study, str):
-        st = make_study(study, **({"controller_scenario": scenario} if study == "control" else {}))
+        st = make_study(study)
     else:
         st = study
     cfg = uncertainty if isinstance(uncertainty, UncertaintyConfig) else \
