@@ -107,3 +107,20 @@ def test_frequency_sets_the_requirement_from_the_beamwidth(capsys, tmp_path):
     bw = 70.0 * 299_792_458.0 / 12e9 / 1.8
     assert code == 0 and d["beamwidth_deg"] == pytest.approx(bw) and d["pointing_requirement_deg"] == pytest.approx(0.1 * bw)
     assert d["passes"] == [] and "no pass above the horizon" in d["note"]
+
+
+def test_a_flown_pass_is_a_run_folder_that_sizing_reads(capsys, tmp_path):
+    """The first flown pass is written as closed_loop.npz + metadata.json: size --run-dir finds the same peaks."""
+    from antenna_drake.sizing import load_run_folder
+
+    out = tmp_path / "o"
+    code, stdout, err = _run(capsys, *HIGH_PASS, "--max-flown-s", "0.2", "--scenario", "paper_calibrated",
+                             "--model", "linear", "--out", str(out), "--json")
+    assert code == 0, err
+    d = json.loads(stdout)
+    r = load_run_folder(out)
+    legs = r.legs()
+    assert len(legs) == 6
+    assert max(row["peak_force_n"] for row in legs) == pytest.approx(d["max_actuator_force_n"], rel=1e-9)
+    assert max(row["peak_speed_m_s"] for row in legs) == pytest.approx(d["max_leg_speed_m_s"], rel=1e-9)
+    assert d["model"] == "linear" and d["passes"][0]["flown"]["model"] == "linear"
