@@ -101,7 +101,7 @@ def main(argv=None) -> None:
     ap.add_argument("--pass-s", type=float, default=600.0)
     ap.add_argument("--skip-long", action="store_true")
     a = ap.parse_args(argv)
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     sc = load_scenario("paper_calibrated")
     print("case                      | max e full | max e lin  | departure | peak diff | full wall | lin wall (build) "
