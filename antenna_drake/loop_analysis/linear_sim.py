@@ -242,10 +242,13 @@ def _interp_apply(M: np.ndarray, dM: np.ndarray, seg: np.ndarray, lam: np.ndarra
     return out
 
 
-#: Longest run (in control periods) whose reference response is evaluated at every period; longer runs
-#: (slow paths such as passes) evaluate it every :data:`REFERENCE_STRIDE` periods and interpolate linearly
-#: its difference from the operating point's controller state.
+#: The reference response (one Python controller update) is evaluated every period for a rest-to-rest
+#: maneuver of up to REFERENCE_EVERY_STEP_MAX periods (its friction feed-forward switches within
+#: milliseconds at the start), every REFERENCE_STRIDE_PATH periods along a sampled path (a pass: smooth
+#: over 10 ms), and every REFERENCE_STRIDE periods beyond REFERENCE_EVERY_STEP_MAX (long runs), its
+#: difference from the operating point's controller state interpolated linearly in between.
 REFERENCE_EVERY_STEP_MAX = 20_000
+REFERENCE_STRIDE_PATH = 10
 REFERENCE_STRIDE = 100
 
 
@@ -254,7 +257,10 @@ def _reference_response(m, maneuver, t: np.ndarray, xi0_spline):
     the operating point's controller state (smooth along the path, so it interpolates well)."""
     from antenna_drake.control.trajectory import evaluate_maneuver
 
-    stride = 1 if t.size <= REFERENCE_EVERY_STEP_MAX else REFERENCE_STRIDE
+    if t.size > REFERENCE_EVERY_STEP_MAX:
+        stride = REFERENCE_STRIDE
+    else:
+        stride = REFERENCE_STRIDE_PATH if _is_path(maneuver) else 1
     ts = t[::stride]
     if ts[-1] != t[-1]:
         ts = np.r_[ts, t[-1]]
