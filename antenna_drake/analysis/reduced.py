@@ -19,7 +19,7 @@ each leg's mass at its platform joint B_i:
 
     (I1, I2 the links' transverse inertias about their COM, c1 measured
     from A_i, c2 from B_i). What it leaves out: the axial spin that a
-    universal joint forces on the leg (PAPER_NOTES), the links' inertia
+    universal joint forces on the leg, the links' inertia
     products, gravity and preload stiffness.
 ``lumping="none"``
     Massless legs.
@@ -51,6 +51,17 @@ class ReducedModel:
     K: np.ndarray
     frequencies_hz: np.ndarray
     mode_shapes: np.ndarray
+
+
+def generalized_eigh(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(w2 ascending, Phi) of ``K Phi = M Phi diag(w2)`` for symmetric K and positive definite M, ``Phi^T M Phi = I``.
+
+    numpy only (Cholesky reduction to a standard symmetric problem), the result of ``scipy.linalg.eigh(K, M)``.
+    """
+    L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    C = L_inv @ K @ L_inv.T
+    w2, V = np.linalg.eigh(0.5 * (C + C.T))
+    return w2, L_inv.T @ V
 
 
 def rigid_body_mass_matrix(mass_kg: float, I_com_W: np.ndarray, p_CoBcm_W: np.ndarray) -> np.ndarray:
@@ -116,7 +127,5 @@ def reduced_model(scenario, X, leg_stiffness=None, lumping: str = "kinetic") -> 
     if lumping == "kinetic":
         M_B, T = leg_lumped_masses(scenario, X, ik)
         M += np.einsum("kji,kjl,klm->im", T, M_B, T)
-    import scipy.linalg
-
-    w2, Phi = scipy.linalg.eigh(K, M)
+    w2, Phi = generalized_eigh(K, M)
     return ReducedModel(M=M, K=K, frequencies_hz=np.sqrt(np.maximum(w2, 0)) / (2 * np.pi), mode_shapes=Phi)

@@ -17,6 +17,7 @@ from antenna_drake.cli.common import (
     controller_config_for,
     finite_float,
     load_scenario_arg,
+    with_empty_platform_note,
 )
 from antenna_drake.cli.outputs import claim_output_file
 from antenna_drake.config.controllers import controller_name_of, controller_names
@@ -149,7 +150,8 @@ def run(args) -> CommandResult:
             lines.insert(-1, f"{leg}: gain margin {_num(m.get('gain_margin_db'))} dB at "
                              f"{_num(m.get('gain_margin_hz'))} Hz, phase margin {_num(m.get('phase_margin_deg'))} deg at "
                              f"{_num(m.get('phase_margin_hz'))} Hz (as antenna-drake loop computes them)")
-    return CommandResult(summary, "\n".join(lines))
+    result = CommandResult(summary, "\n".join(lines))
+    return with_empty_platform_note(result, NAME, scenario) if args.closed_loop else result
 
 
 def _num(x) -> str:

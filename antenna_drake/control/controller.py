@@ -35,7 +35,7 @@ from antenna_drake.deprecation import moved, same_names
 from antenna_drake.rotations import pose_error
 from antenna_drake.rotations import pose_error_one as _pose_error_one
 
-# Old names of the first round: the rotation helpers live in antenna_drake.rotations, the configuration is
+# Earlier names: the rotation helpers live in antenna_drake.rotations, the configuration is
 # antenna_drake.config.controllers.WorkspaceControllerConfig.
 __getattr__ = moved(__name__, {
     **same_names("antenna_drake.rotations", ["rotation_vector", "rpy_equivalent_error"]),

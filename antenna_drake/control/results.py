@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from antenna_drake.metadata import run_metadata
 
 N = kin.NUM_LEGS
 _LABELS = {
@@ -26,8 +28,6 @@ _LABELS = {
     "platform_pose": ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"],
     "position_error_m": ["ex_m", "ey_m", "ez_m"],
     "rpy_error_rad": ["e_roll_rad", "e_pitch_rad", "e_yaw_rad"],
-    "boresight_error_rad": ["boresight_error_rad"],
-    "polarization_error_rad": ["polarization_error_rad"],
     "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(N)],
     "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(N)],
     "commanded_forces_n": [f"leg{i + 1}_command_n" for i in range(N)],
@@ -38,6 +38,9 @@ _LABELS = {
     "actuator_speed_m_s": [f"leg{i + 1}_nut_speed_m_s" for i in range(N)],
     "spring_deflection_m": [f"leg{i + 1}_spring_m" for i in range(N)],
     "wind_wrench": ["wind_fx_n", "wind_fy_n", "wind_fz_n", "wind_nx_n_m", "wind_ny_n_m", "wind_nz_n_m"],
+    # last, so that the columns before keep their places
+    "boresight_error_rad": ["boresight_error_rad"],
+    "polarization_error_rad": ["polarization_error_rad"],
 }
 
 
@@ -92,8 +95,6 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
     ``run_config_yaml``; ``simulate --config`` of it reruns the run). Returns
     {file kind: path}.
     """
-    from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-    from antenna_drake.metadata import run_metadata
 
     out = Path(out_dir)
     buf = io.BytesIO()
@@ -152,6 +153,4 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
 
 def write_animation_html(meshcat, path) -> str:
     """Write the recorded Meshcat animation as one self-contained HTML file (atomic)."""
-    from antenna_drake.io import atomic_write_text
-
     return str(atomic_write_text(path, meshcat.StaticHtml()))

@@ -20,7 +20,20 @@ import math
 
 import numpy as np
 
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.uncertainty import load_uncertainty
+from antenna_drake.paper.hypotheses import height_table, hypotheses_table
+from antenna_drake.paper.predictions import (
+    config_for_study,
+    default_uncertainty_path,
+    predict,
+    scenario_covariance,
+    table2_study,
+    table4_study,
+)
+from antenna_drake.plots.uncertainty import plot_bands
 from antenna_drake.report import Section, Table
+from antenna_drake.uncertainty.inputs import build_input_model
 
 #: Monte Carlo draws per study in the default run and in ``--short`` (tests).
 SAMPLES = {"table2": 48, "table34": 24, "workspace": 64, "control": 8}
@@ -70,10 +83,6 @@ def inside_counts(prediction) -> dict:
 
 def identifiability_table(opt) -> Table:
     """The calibrated payload and the assumed geometry: their spread before and after Table 3 (linear-Gaussian)."""
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.config.uncertainty import load_uncertainty
-    from antenna_drake.paper.predictions import config_for_study, default_uncertainty_path, scenario_covariance
-    from antenna_drake.uncertainty.inputs import build_input_model
 
     cfg = config_for_study(load_uncertainty(default_uncertainty_path()), {})
     cov, source = scenario_covariance("paper_calibrated", cfg)
@@ -113,8 +122,6 @@ def identifiability_table(opt) -> Table:
 
 def study_hypotheses(opt) -> Section:
     """What the paper's numbers tell us: hypotheses about its unstated assumptions, and identifiability."""
-    from antenna_drake.paper.hypotheses import height_table, hypotheses_table
-
     hyp = opt.hypotheses()
     h = {x.key: x for x in hyp["hypotheses"]}
     text = (
@@ -137,8 +144,6 @@ def study_hypotheses(opt) -> Section:
 
 def study_uncertainty(opt) -> Section:
     """Tables 2, 3, 4 and the workspace with 95 % bands, and whether the paper's values lie inside."""
-    from antenna_drake.paper.predictions import predict, table2_study, table4_study
-    from antenna_drake.plots.uncertainty import plot_bands
 
     hyp = opt.hypotheses()
     w = opt.workers
@@ -167,11 +172,18 @@ def study_uncertainty(opt) -> Section:
     ]
     groups3 = [(f"{pos}, {k}", [(f"f{j}", f"table3.{pos}.{k}.f{j}") for j in range(1, 6)])
                for pos in ("initial", "roll20") for k in stiff]
-    groups2 = [(f"{m}, {ld.replace('_', ' ')}", [(f"{i}", f"table2.{m}.{ld}.leg{i}") for i in range(1, 7)] +
+    from antenna_drake.config.scenario import load_scenario
+    from antenna_drake.paper.forces import SHIPPED
+    from antenna_drake.paper.values import TABLE2_LOAD_KG
+
+    m0 = float(load_scenario(SHIPPED.scenario).payload.mass_kg)  # the 'no load' case carries the modal payload
+    carried = {"no_load": f"no load ({m0 / 1e3:.4g} t on the platform)",
+               "10t": f"{TABLE2_LOAD_KG / 1e3:g} t ({(m0 + TABLE2_LOAD_KG) / 1e3:.4g} t on the platform)"}
+    groups2 = [(f"{m}, {carried[ld]}", [(f"{i}", f"table2.{m}.{ld}.leg{i}") for i in range(1, 7)] +
                 [("max", f"table2.{m}.{ld}.max")]) for m in ("roll", "pitch") for ld in ("no_load", "10t")]
     figs = {"table3_bands": plot_bands(t3, groups3, relative=True, ylabel="ours vs paper (%)",
                                        title="Table 3: natural frequencies, 95 % band and nominal, relative to the "
-                                             "paper's value"),
+                                             f"paper's value; {carried['no_load'].removeprefix('no load (')[:-1]}"),
             "table2_bands": plot_bands(t2, groups2, unit_scale=1e-3, ylabel="max |force| (kN)",
                                        title="Table 2: maximum actuator force per leg (paper numbering), 95 % band, "
                                              "hypotheses H1-H4")}
@@ -203,8 +215,6 @@ def _subset(prediction, names):
 
 def study_control_uncertainty(opt) -> Section:
     """The closed loop's band: the paper maneuver on drawn plants, the controller's model the nominal scenario."""
-    from antenna_drake.paper.predictions import predict
-
     p = predict("control", samples=_samples(opt, "control"), seed=SEED, workers=opt.workers, method="montecarlo")
     t = prediction_table(p, "control_bands", "Closed-loop tracking of the paper maneuver, 95 % band",
                          "Plant drawn from the uncertainty of paper_calibrated; the controller's model is the nominal "

@@ -2,9 +2,9 @@
 
 :func:`study_control` (``antenna-drake reproduce``) runs
 
-* the headline run (the issue's requirement): ``simulate --maneuver paper --wind-speed-m-s 20
+* the headline run (the requirement): ``simulate --maneuver paper --wind-speed-m-s 20
   --model-scale 1.2`` with sensor noise, cascade controller, series-elastic legs, for paper_calibrated
-  and paper_10t; the first round's plant (ideal force legs, exact state) with the paper's Fig. 11 law
+  and paper_10t; the idealised plant (ideal force legs, exact state) with the paper's Fig. 11 law
   in the same conditions as comparison rows;
 * the closed-loop margins of ``antenna-drake loop`` for paper_k1, paper_k2, paper_calibrated and
   paper_10t (cascade), the paper's law and the leg PD law on the same plant (stability from the poles),
@@ -24,11 +24,29 @@ from typing import Any
 
 import numpy as np
 
+from antenna_drake.config.controllers import (
+    CascadeControllerConfig,
+    WorkspaceControllerConfig,
+    default_controller_config,
+)
+from antenna_drake.config.maneuver import get_maneuver
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.control.simulate import scaled_model_scenario
+from antenna_drake.loop_analysis import loop as L
+from antenna_drake.loop_analysis.envelope import validate, wind_envelope
+from antenna_drake.loop_analysis.loop_response import build_path_loop
+from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, budget_runs, pointing_budget
+from antenna_drake.loop_analysis.pose_margins import maneuver_poses, pose_margins, workspace_poses
+from antenna_drake.loop_analysis.runs import RunSpec, run_batch
+from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
+from antenna_drake.plots import control as plots
+from antenna_drake.plots.common import load_text
 from antenna_drake.report import Section, Table
 
 #: Scenarios of the margins table.
 MARGIN_SCENARIOS = ("paper_k1", "paper_k2", "paper_calibrated", "paper_10t")
-#: Payloads of the budget and the envelope (the issue's requirement).
+#: Payloads of the budget and the envelope (the requirement's).
 PAYLOADS = ("paper_calibrated", "paper_10t")
 #: Laws shown on the series-elastic plant beside the cascade (stability from the loop only).
 OTHER_LAWS = ("inverse_dynamics", "pd_legs")
@@ -45,8 +63,6 @@ TABLE_SPEEDS = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0)
 
 def short_maneuver(duration_s: float = 0.3):
     """``--short``: the paper maneuver's rotations scaled to ``duration_s`` at the same peak accelerations."""
-    from antenna_drake.config.maneuver import get_maneuver
-
     m = get_maneuver("paper")
     k = (duration_s / m.move_duration_s) ** 2
     return dataclasses.replace(m, name="paper_short", move_duration_s=duration_s,
@@ -55,19 +71,11 @@ def short_maneuver(duration_s: float = 0.3):
 
 
 def _p_only():
-    from antenna_drake.config.controllers import CascadeControllerConfig
-
     return CascadeControllerConfig(integral_action=False)
 
 
 def _run_specs(short: bool, setup):
-    """Every simulation of the study: the budget chains, the P-only runs, the first round's plant."""
-    from antenna_drake.config.controllers import WorkspaceControllerConfig
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.control.simulate import scaled_model_scenario
-    from antenna_drake.loop_analysis.pointing_budget import budget_runs
-    from antenna_drake.loop_analysis.runs import RunSpec
+    """Every simulation of the study: the budget chains, the P-only runs, the idealised plant."""
 
     payloads = PAYLOADS[:1] if short else PAYLOADS
     specs = []
@@ -84,15 +92,12 @@ def _run_specs(short: bool, setup):
         cfg = SimulationConfig(duration_s=setup.duration_s, leg_model="ideal_force", exact_state_feedback=True,
                                controller=WorkspaceControllerConfig(), bushing_stiffness_n_per_m=1e9, wind=setup.wind)
         specs.append(RunSpec(f"{name}:first_round", s, cfg, scaled_model_scenario(s, setup.model_scale),
-                             setup.maneuver, "first round: ideal force legs, exact state, Fig. 11 law"))
+                             setup.maneuver, "idealised plant: ideal force legs, exact state, Fig. 11 law"))
     return specs
 
 
 def loop_entry(name: str, law: str) -> dict:
     """Linear analysis of ``law`` on scenario ``name`` (as ``antenna-drake loop``): a table row and plot data."""
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis import loop as L
 
     cl, ctx, _ = L.build_loop_model(load_scenario(name), default_controller_config(law))
     lp = L.discrete_loop(cl, ctx)
@@ -132,10 +137,6 @@ def _num(x) -> float:
 
 def pose_entry(name: str, pose_set: str) -> dict:
     """The cascade's margins over ``pose_set`` (``maneuver``: the paper move; ``workspace``: the roll/pitch grid)."""
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis.pose_margins import maneuver_poses, pose_margins, workspace_poses
 
     s = load_scenario(name)
     poses = (maneuver_poses(get_maneuver("paper"), s.home_pose, POSE_SET_SIZES["maneuver"]) if pose_set == "maneuver"
@@ -229,7 +230,7 @@ def _tracking_rows(runs, budgets, loops, bound, setup):
                             f"damping {p['damping_ratio']:.2g}, abs(z) = {p['magnitude_z']:.4f})", *[math.nan] * 8,
                             math.nan, math.nan, None, bound, False, math.nan])
     for key in (k for k in runs if k.endswith(":first_round")):
-        row(key.split(":")[0], "first round: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
+        row(key.split(":")[0], "idealised plant: ideal force legs, exact state", "inverse_dynamics (Fig. 11)", runs[key])
     return out
 
 
@@ -373,13 +374,6 @@ def _envelope_tables(envelopes, loops, path, bound):
 
 def study_control(opt) -> Section:
     """Closed-loop pointing control (paper Sec. 5, Figs. 11-12) on the series-elastic plant (module docstring)."""
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.loop_analysis.envelope import validate, wind_envelope
-    from antenna_drake.loop_analysis.loop_response import build_path_loop
-    from antenna_drake.loop_analysis.pointing_budget import BUDGET_RUNS, BudgetSetup, pointing_budget
-    from antenna_drake.loop_analysis.runs import run_batch
-    from antenna_drake.paper.values import TRACKING_ERROR_BOUND_DEG as BOUND
-    from antenna_drake.plots import control as plots
 
     short = bool(opt.short)
     setup = BudgetSetup(maneuver=short_maneuver(), nodes=(0.0, 1.0)) if short else BudgetSetup(nodes=STUDY_NODES)
@@ -405,9 +399,12 @@ def study_control(opt) -> Section:
     loops: dict = {}
     for (n, law), e in entries.items():
         loops.setdefault(n, {})[law] = e["entry"]
-    bodes = {n: e["bode"] for (n, law), e in entries.items() if law == "cascade" and "bode" in e}
-    marks = {n: e["marks"] for (n, law), e in entries.items() if law == "cascade" and "marks" in e}
-    dists = {n: e["disturbance"] for (n, law), e in entries.items() if law == "cascade" and "disturbance" in e}
+
+    loads = {n: load_text(load_scenario(n)) for n in {*margin_names, *payloads, "paper_k1"}}
+    named = lambda n: f"{n} ({loads[n]})"  # noqa: E731 - every legend entry and title states the load
+    bodes = {named(n): e["bode"] for (n, law), e in entries.items() if law == "cascade" and "bode" in e}
+    marks = {named(n): e["marks"] for (n, law), e in entries.items() if law == "cascade" and "marks" in e}
+    dists = {named(n): e["disturbance"] for (n, law), e in entries.items() if law == "cascade" and "disturbance" in e}
     budgets, envelopes = {}, {}
     for name in payloads:
         s = load_scenario(name)
@@ -430,13 +427,21 @@ def study_control(opt) -> Section:
     tables = [tracking, _margins_table(loop_rows), _pose_table(_pose_rows(pose_sets)), _budget_table(budgets, BOUND),
               env_t, val_t]
     heads = [runs[f"{n}:total"] for n in payloads] + [runs[k] for k in runs if k.startswith("paper_k1:first")]
-    titles = [f"{n}: cascade, series-elastic legs" for n in payloads] + ["paper_k1: first round (ideal legs, exact "
-                                                                        "state, Fig. 11 law)"]
+    titles = [f"{named(n)}: cascade, series-elastic legs" for n in payloads] + [
+        f"{named('paper_k1')}: ideal legs, exact state, Fig. 11 law"]
     figs = {"fig12_tracking_error": plots.plot_pointing_errors(heads, titles, BOUND),
-            "control_loop_bode": plots.plot_loop_bode(bodes, marks),
-            "control_disturbance_response": plots.plot_disturbance_response(dists),
-            "pointing_budget": plots.plot_pointing_budget(list(budgets.values()), BOUND),
-            "operating_envelope": plots.plot_envelope(list(envelopes.values()), BOUND)}
+            "control_loop_bode": plots.plot_loop_bode(
+                bodes, marks, "Leg loop L broken at the drive command (worst leg), cascade controller; dots: "
+                              "crossovers; the load of each mount in the legend"),
+            "control_disturbance_response": plots.plot_disturbance_response(
+                dists, "Wind disturbance response at the initial position (closed loop, cascade); the load of each "
+                       "mount in the legend"),
+            "pointing_budget": plots.plot_pointing_budget(
+                list(budgets.values()), BOUND, [f"{named(n)}: pointing error budget" for n in budgets]),
+            "operating_envelope": plots.plot_envelope(
+                list(envelopes.values()), BOUND, [f"{named(n)}, {c}" for (n, c) in envelopes],
+                "Operating envelope (lines: linear superposition; dots: time simulations); the load of each mount "
+                "in the legend")}
     text = _text(runs, budgets, envelopes, loops, BOUND, setup)
     summary = {"max_tracking_error_deg": {f"{r[0]}: {r[2]}": r[7] for r in tracking.rows if np.isfinite(r[7])},
                "max_boresight_error_deg": {f"{r[0]}: {r[2]}": r[8] for r in tracking.rows if np.isfinite(r[8])},
@@ -473,11 +478,11 @@ def _text(runs, budgets, envelopes, loops, bound, setup) -> str:
     light = loops.get("paper_k1", {}).get("inverse_dynamics")
     if light is not None and light["stable"]:
         parts.append(f"On the light paper_k1 platform the paper's law is stable, with a phase margin of "
-                     f"{light['phase_margin_deg']:.3g} deg (the issue asks 40) and its lightest pole damped "
+                     f"{light['phase_margin_deg']:.3g} deg (the requirement asks 40) and its lightest pole damped "
                      f"{light['lightest_pole']['damping_ratio']:.2g}. ")
     first = [(k.split(":")[0], r) for k, r in runs.items() if k.endswith(":first_round")]
     if first:
-        parts.append("The first round's plant (ideal force legs, exact state) with the paper's law in the same "
+        parts.append("The idealised plant (ideal force legs, exact state) with the paper's law in the same "
                      "conditions: " + ", ".join(f"{r.summary['max_tracking_error_deg']:.2g} deg ({n})"
                                                  for n, r in first) + " (a proportional offset). ")
     for (n, c), env in envelopes.items():
