@@ -1,37 +1,18 @@
-"""Deprecated: use :mod:`antenna_drake.outputs` (this module re-exports its names for one release)."""
+"""Old import path of the output helpers: they live in :mod:`antenna_drake.outputs` (deprecated, removed in the
+next release)."""
 
-from __future__ import annotations
+from antenna_drake.deprecation import moved, same_names
 
-import warnings
-
-from antenna_drake.outputs.errors import OutputBusyError, OutputExistsError, OutputWriteError
-from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
-from antenna_drake.outputs.files import tmp_name as _tmp_name
-from antenna_drake.outputs.folders import (
-    MARKER,
-    MARKER_FORMAT,
-    MIN_FREE_BYTES,
-    OutputLock,
-    StagedOutput,
-    check_output_dir,
-    check_output_parent,
-    dir_has_content,
-    foreign_entries,
-    free_sibling,
-    lock_path,
-    make_parents,
-    remove_empty_folders,
-    remove_leftovers,
-    staged_output_dir,
-)
-from antenna_drake.outputs.formats import atomic_write_json, finite_data, to_json
-from antenna_drake.outputs.signals import signals_held
-
-__all__ = ["MARKER", "MARKER_FORMAT", "MIN_FREE_BYTES", "OutputBusyError", "OutputExistsError", "OutputLock",
-           "OutputWriteError", "StagedOutput", "_tmp_name", "atomic_write_bytes", "atomic_write_json",
-           "atomic_write_text", "check_output_dir", "check_output_parent", "dir_has_content", "finite_data",
-           "foreign_entries", "free_sibling", "lock_path", "make_parents", "remove_empty_folders",
-           "remove_leftovers", "signals_held", "staged_output_dir", "to_json"]
-
-warnings.warn("antenna_drake.io is deprecated. Use antenna_drake.outputs instead (the same names).",
-              DeprecationWarning, stacklevel=2)
+_NAMES = {
+    "antenna_drake.outputs.errors": ["OutputBusyError", "OutputExistsError", "OutputWriteError"],
+    "antenna_drake.outputs.files": ["atomic_write_bytes", "atomic_write_text"],
+    "antenna_drake.outputs.formats": ["atomic_write_json", "finite_data", "to_json"],
+    "antenna_drake.outputs.folders": ["MARKER", "MARKER_FORMAT", "MIN_FREE_BYTES", "StagedOutput", "check_output_dir",
+                                      "check_output_parent", "dir_has_content", "foreign_entries", "free_sibling",
+                                      "make_parents", "remove_empty_folders", "remove_leftovers",
+                                      "staged_output_dir"],
+    "antenna_drake.outputs.locks": ["OutputLock", "lock_path"],
+    "antenna_drake.outputs.signals": ["signals_held"],
+}
+__getattr__ = moved(__name__, {k: v for mod, names in _NAMES.items() for k, v in same_names(mod, names).items()})
+__all__ = [n for names in _NAMES.values() for n in names]  # noqa: PLE0605 - served by __getattr__, with the warning

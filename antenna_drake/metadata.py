@@ -1,12 +1,8 @@
-"""Deprecated: use :mod:`antenna_drake.outputs.metadata` (this module re-exports its names for one release)."""
+"""Old import path of the run metadata: it lives in :mod:`antenna_drake.outputs.metadata` (deprecated, removed in
+the next release)."""
 
-from __future__ import annotations
+from antenna_drake.deprecation import moved, same_names
 
-import warnings
-
-from antenna_drake.outputs.metadata import git_revision, package_versions, run_metadata
-
-__all__ = ["git_revision", "package_versions", "run_metadata"]
-
-warnings.warn("antenna_drake.metadata is deprecated. Use antenna_drake.outputs.metadata instead.",
-              DeprecationWarning, stacklevel=2)
+_NAMES = ["git_revision", "package_versions", "run_metadata"]
+__getattr__ = moved(__name__, same_names("antenna_drake.outputs.metadata", _NAMES))
+__all__ = list(_NAMES)

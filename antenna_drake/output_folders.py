@@ -1,11 +1,10 @@
-"""Deprecated: use :mod:`antenna_drake.outputs.folders` (this module re-exports its names for one release)."""
+"""Old import path of the output folders: they live in :mod:`antenna_drake.outputs.folders` (deprecated, removed
+in the next release)."""
 
-from __future__ import annotations
+from antenna_drake.deprecation import moved, same_names
 
-import warnings
-
-from antenna_drake.outputs.folders import *  # noqa: F401,F403
-from antenna_drake.outputs.folders import __all__  # noqa: F401
-
-warnings.warn("antenna_drake.output_folders is deprecated. Use antenna_drake.outputs.folders instead.",
-              DeprecationWarning, stacklevel=2)
+_NAMES = ["MARKER", "MARKER_FORMAT", "MIN_FREE_BYTES", "OutputLock", "StagedOutput", "check_output_dir",
+          "check_output_parent", "dir_has_content", "foreign_entries", "free_sibling", "lock_path", "make_parents",
+          "remove_empty_folders", "remove_leftovers", "staged_output_dir"]
+__getattr__ = moved(__name__, same_names("antenna_drake.outputs.folders", _NAMES))
+__all__ = list(_NAMES)

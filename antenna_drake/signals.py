@@ -1,12 +1,8 @@
-"""Deprecated: use :mod:`antenna_drake.outputs.signals` (this module re-exports its names for one release)."""
+"""Old import path of the signal helpers: they live in :mod:`antenna_drake.outputs.signals` (deprecated, removed
+in the next release)."""
 
-from __future__ import annotations
+from antenna_drake.deprecation import moved, same_names
 
-import warnings
-
-from antenna_drake.outputs.signals import HELD_SIGNALS, HeldExtensionImports, signals_held
-
-__all__ = ["HELD_SIGNALS", "HeldExtensionImports", "signals_held"]
-
-warnings.warn("antenna_drake.signals is deprecated. Use antenna_drake.outputs.signals instead.",
-              DeprecationWarning, stacklevel=2)
+_NAMES = ["HELD_SIGNALS", "HeldExtensionImports", "signals_held"]
+__getattr__ = moved(__name__, same_names("antenna_drake.outputs.signals", _NAMES))
+__all__ = list(_NAMES)

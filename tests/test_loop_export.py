@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from antenna_drake.cli import main
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.loop_analysis import linear_model as lm
 from antenna_drake.loop_analysis import loop as lp
 from antenna_drake.loop_analysis.loop_transfer import parse_loop_break
-from antenna_drake.scenario import load_scenario
 
 LEG = 2  # one-based, as loop reports worst_leg
 

@@ -9,9 +9,9 @@ import control
 import numpy as np
 import pytest
 
+from antenna_drake.config.scenario import load_scenario
 from antenna_drake.loop_analysis import loop as L
 from antenna_drake.loop_analysis import margins as M
-from antenna_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ moved after the work would fail here.
 import errno
 import json
 import os
+import re
 import signal
 import stat
 import subprocess
@@ -165,7 +166,10 @@ def test_a_full_disk_while_simulate_writes_is_one_line_and_nothing_replaced(tmp_
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
         return real(path, data, **kw)
 
+    import antenna_drake.control.results as results
+
     monkeypatch.setattr(files, "atomic_write_bytes", full)
+    monkeypatch.setattr(results, "atomic_write_bytes", full)  # the writer of the logs holds the name
     code, stdout, err = _run(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots", "--force"], capsys)
     assert code == 2 and stdout == "" and err.count("\n") == 1
     assert "could not write" in err and "No space left on device" in err and "nothing was replaced" in err
@@ -289,7 +293,8 @@ def test_signals_during_an_in_process_call_restore_the_callers_handlers(capsys):
 
 
 @pytest.mark.parametrize("old,new,names", [
-    ("antenna_drake.io", "antenna_drake.outputs.folders", ["staged_output_dir", "check_output_dir", "OutputLock"]),
+    ("antenna_drake.io", "antenna_drake.outputs.folders", ["staged_output_dir", "check_output_dir"]),
+    ("antenna_drake.io", "antenna_drake.outputs.locks", ["OutputLock", "lock_path"]),
     ("antenna_drake.io", "antenna_drake.outputs.files", ["atomic_write_text", "atomic_write_bytes"]),
     ("antenna_drake.io", "antenna_drake.outputs.formats", ["to_json", "finite_data", "atomic_write_json"]),
     ("antenna_drake.output_folders", "antenna_drake.outputs.folders", ["MARKER", "foreign_entries", "make_parents"]),
@@ -297,19 +302,14 @@ def test_signals_during_an_in_process_call_restore_the_callers_handlers(capsys):
     ("antenna_drake.metadata", "antenna_drake.outputs.metadata", ["run_metadata", "package_versions"]),
 ])
 def test_old_output_modules_warn_and_give_the_same_objects(old, new, names):
-    code = (f"import warnings, importlib\nwarnings.simplefilter('error', DeprecationWarning)\n"
-            f"try:\n    importlib.import_module({old!r})\nexcept DeprecationWarning as w:\n    print(w)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert f"{old} is deprecated. Use {new.rsplit('.', 1)[0] if old == 'antenna_drake.io' else new}" in r.stdout
     import importlib
-    import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        o = importlib.import_module(old)
-    n = importlib.import_module(new)
+    o, n = importlib.import_module(old), importlib.import_module(new)
     for name in names:
-        assert getattr(o, name) is getattr(n, name), name
+        with pytest.warns(DeprecationWarning, match=rf"^{re.escape(old)}\.{name} is deprecated; use "
+                                                    rf"{re.escape(new)}\.{name} "):
+            got = getattr(o, name)
+        assert got is getattr(n, name), name
 
 
 def test_the_package_imports_no_old_output_module():

@@ -336,7 +336,9 @@ def test_workspace_maps_place_values_on_the_grid_and_show_the_mirror_symmetry(tm
     np.testing.assert_allclose(F[ok], F[:, ::-1][ok], rtol=1e-6)
     np.testing.assert_allclose(T[ok], T[:, ::-1][ok], rtol=1e-9)
     assert not np.allclose(F, F[::-1, :], equal_nan=True)  # ... but not in pitch
-    out = wm.plot_workspace_maps(d, tmp_path / "maps")
+    from antenna_drake.plots.workspace_maps import plot_workspace_maps
+
+    out = plot_workspace_maps(d, tmp_path / "maps")
     assert len(out["figure"].axes) == 4 and (tmp_path / "maps" / "workspace_maps.png").stat().st_size > 10_000
 
 
@@ -475,7 +477,7 @@ def test_a_metric_defined_here_runs_through_the_public_api_once_registered(tmp_p
     out = tmp_path / "cli.csv"
     assert main(["sweep", "--grid", "roll_deg=0:12:3", "--metrics", "leg_spread", "--out", str(out),
                  "--no-progress"]) == 0
-    assert out.read_text().splitlines()[0].endswith(",leg_spread_mm")
+    assert out.read_text().splitlines()[0].endswith(",leg_spread_mm,within_limits")  # the limit column stays last
     from antenna_drake.cli import make_parser
 
     with pytest.raises(SystemExit):

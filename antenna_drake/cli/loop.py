@@ -11,10 +11,24 @@ from antenna_drake.cli.common import (
     UsageError,
     add_json_argument,
     add_scenario_argument,
+    controller_config_for,
     finite_float,
+    load_scenario_arg,
     whole_number,
+    with_empty_platform_note,
 )
 from antenna_drake.cli.outputs import add_output_file_arguments, claim_output_file, write_output_file
+from antenna_drake.config.controllers import controller_name_of, controller_names
+from antenna_drake.config.maneuver import MANEUVERS, get_maneuver
+from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
+from antenna_drake.loop_analysis.pose_margins import (
+    MAX_GRID,
+    WORKSPACE_HALF_RANGE_DEG,
+    maneuver_poses,
+    pose_margins,
+    workspace_poses,
+)
+from antenna_drake.progress import progress_enabled, stages
 
 NAME = "loop"
 HELP = ("closed-loop linear analysis of the sampled controller on the series-elastic plant: stability, gain and "
@@ -33,10 +47,6 @@ POSE_COLUMNS = ("t_s", "roll_deg", "pitch_deg", "yaw_deg", "disk_margin_db", "di
 
 
 def add_arguments(parser):
-    from antenna_drake.config.controllers import controller_names
-    from antenna_drake.config.maneuver import MANEUVERS
-    from antenna_drake.loop_analysis.pose_margins import MAX_GRID, WORKSPACE_HALF_RANGE_DEG
-
     add_scenario_argument(parser)
     parser.add_argument("--controller", default=None, choices=controller_names(), metavar="NAME",
                         help="controller (default: the scenario's controller section, else cascade): "
@@ -90,18 +100,6 @@ def _margin_lines(r: dict, where: str) -> list[str]:
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.cli.common import controller_config_for, load_scenario_arg
-    from antenna_drake.config.controllers import controller_name_of
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.loop_analysis.loop import analyse, bode_table, build_loop_model, discrete_loop
-    from antenna_drake.loop_analysis.pose_margins import (
-        WORKSPACE_HALF_RANGE_DEG,
-        maneuver_poses,
-        pose_margins,
-        workspace_poses,
-    )
-    from antenna_drake.progress import progress_enabled, stages
-
     pose_set = args.maneuver is not None or args.workspace_grid is not None
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
@@ -224,4 +222,4 @@ def run(args) -> CommandResult:
     ]
     if files:
         lines.append(f"wrote {next(iter(files.values()))}")
-    return CommandResult(data, "\n".join(lines))
+    return with_empty_platform_note(CommandResult(data, "\n".join(lines)), NAME, scenario)

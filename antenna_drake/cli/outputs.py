@@ -37,6 +37,10 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake.cli.common import UsageError
+from antenna_drake.outputs.files import atomic_write_text, read_regular_prefix
+from antenna_drake.outputs.folders import make_parents, remove_empty_folders
+from antenna_drake.outputs.formats import finite_data
+from antenna_drake.outputs.locks import OutputLock
 
 
 def add_output_file_arguments(parser, metavar: str, help_text: str) -> None:
@@ -77,8 +81,6 @@ def check_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
             raise UsageError(f"--out {path}: file exists; pass --force to replace it")
         if marker is None:
             return _checked_folder(path)
-        from antenna_drake.outputs.files import read_regular_prefix
-
         head = read_regular_prefix(path, len(marker.encode()))
         if head is None:
             raise UsageError(f"--out {path}: cannot be read as a regular file (never replaced)")
@@ -117,9 +119,6 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
     Creates the missing parent folders (removed again when the command
     fails) and removes temporary files a killed run left beside the path.
     """
-    from antenna_drake.outputs.folders import make_parents, remove_empty_folders
-    from antenna_drake.outputs.locks import OutputLock
-
     path = check_output_file(path_text, force=force, suffixes=suffixes, marker=marker)
     created = make_parents(Path(os.path.abspath(path)).parent, "--out", path)
     lock = None
@@ -139,8 +138,6 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
 
 def release_output_claims(failed: bool) -> None:
     """Release every lock of :func:`claim_output_file`; after a failure also remove the folders it created."""
-    from antenna_drake.outputs.folders import remove_empty_folders
-
     while _CLAIMS:
         lock, created, _ = _CLAIMS.pop()
         lock.release()
@@ -150,8 +147,6 @@ def release_output_claims(failed: bool) -> None:
 
 def write_output_file(path: Path, text: str) -> Path:
     """Write ``text`` atomically (temporary file beside it, then rename); OSError becomes a UsageError."""
-    from antenna_drake.outputs.files import atomic_write_text
-
     try:
         return atomic_write_text(path, text)
     except OSError as e:
@@ -182,8 +177,6 @@ def strict_json(data: dict, reasons: dict[str, str] | None = None) -> dict:
     >>> strict_json({"a": float("nan"), "b": [1.0, float("inf")], "c": None}, {"a": "no grid point"})
     {'a': None, 'b': [1.0, None], 'c': None, 'null_reasons': {'a': 'no grid point', 'b[1]': 'not a finite number (inf)'}}
     """
-    from antenna_drake.outputs.formats import finite_data
-
     out, found = finite_data(dict(data), reasons)
     assert isinstance(out, dict)
     out["null_reasons"] = found

@@ -5,8 +5,9 @@ Sources (:mod:`antenna_drake.sizing`):
 * ``--maneuver NAME`` (default ``paper``) or ``--config RUN`` (its scenario, overrides and maneuver): the
   closed-form model along the commanded motion (fast); with ``--closed-loop`` the same run is also simulated
   (the ``simulate`` closed loop: controller, sensors, the run's wind) and its logs sized.
-* ``--run-dir DIR``: a folder a ``simulate`` or ``track`` run wrote: its logs (``closed_loop.npz`` or
-  ``closed_loop.csv``) with its recorded scenario, and the closed form along its logged commanded motion.
+* ``--run-dir DIR``: a finished run's folder (as ``simulate`` writes it): its logs (``closed_loop.npz`` or
+  ``closed_loop.csv``) with the scenario recorded in ``metadata.json``, and the closed form along its logged
+  commanded motion.
 
 Load: ``--added-load-kg M`` adds a block to the scenario's payload, ``--load-kg M`` replaces its mass
 (both: exit 2); every output says which (``load_semantics``) and which reading of the paper's "10 t" it is.
@@ -18,14 +19,30 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from antenna_drake import sizing
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
     add_json_argument,
     add_scenario_argument,
+    check_scenario_overrides,
     finite_float,
     whole_number,
 )
+from antenna_drake.cli.outputs import csv_text
+from antenna_drake.config.controllers import default_controller_config
+from antenna_drake.config.maneuver import MANEUVERS, get_maneuver
+from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.run import RunConfig, load_run_config, shipped_run_names
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.control.health import SimulationHealthError
+from antenna_drake.control.simulate import simulate_run
+from antenna_drake.outputs.files import atomic_write_text
+from antenna_drake.outputs.folders import staged_output_dir
+from antenna_drake.outputs.formats import atomic_write_json
+from antenna_drake.plots.common import save_png
+from antenna_drake.plots.sizing import plot_sizing
+from antenna_drake.sizing import size_logs, sizing_table, ten_tonne_reading
 
 NAME = "size"
 HELP = ("actuators against their limits: per leg peak and RMS force, tension, speed, stroke, power, motor torque "
@@ -33,9 +50,6 @@ HELP = ("actuators against their limits: per leg peak and RMS force, tension, sp
 
 
 def add_arguments(parser):
-    from antenna_drake.config.maneuver import MANEUVERS
-    from antenna_drake.config.run import shipped_run_names
-
     add_scenario_argument(parser)
     parser.add_argument("--maneuver", default=None, choices=list(MANEUVERS),
                         help="maneuver sized (default: the run file's, else paper)")
@@ -43,8 +57,9 @@ def add_arguments(parser):
                         help="a run file or a shipped run's name (" + ", ".join(shipped_run_names()) + "): its "
                              "scenario and maneuver (and with --closed-loop its whole closed loop)")
     parser.add_argument("--run-dir", default=None, metavar="DIR",
-                        help="size the closed-loop run a simulate or track command wrote to DIR (its logs and "
-                             "recorded scenario); refuses --scenario/--set/--config/--maneuver and the load options")
+                        help="size a finished closed-loop run: a folder with closed_loop.npz (or closed_loop.csv) and "
+                             "metadata.json, as simulate writes (its logs and recorded scenario); refuses "
+                             "--scenario/--set/--config/--maneuver and the load options")
     parser.add_argument("--closed-loop", action="store_true",
                         help="also simulate the run (as simulate --config RUN would, no files) and size its logs")
     parser.add_argument("--added-load-kg", type=finite_float("--added-load-kg", 0.0, 1e6, lo_open=True), default=None,
@@ -74,22 +89,15 @@ def _check_args(args) -> None:
                              f"cannot change it (give one of them)")
         d = Path(args.run_dir)
         if not d.is_dir():
-            raise UsageError(f"--run-dir {d}: not a folder (give a folder a simulate or track run wrote)")
+            raise UsageError(f"--run-dir {d}: not a folder (give a folder simulate wrote)")
         if not ((d / "closed_loop.npz").is_file() or (d / "closed_loop.csv").is_file()):
-            raise UsageError(f"--run-dir {d}: no closed_loop.npz or closed_loop.csv (not a simulate or track output)")
+            raise UsageError(f"--run-dir {d}: no closed_loop.npz or closed_loop.csv (not a simulate output folder)")
         if not (d / "metadata.json").is_file():
             raise UsageError(f"--run-dir {d}: no metadata.json (the run's scenario and limits are recorded there)")
 
 
 def _resolve_run(args):
     """(RunConfig, scenario as loaded, maneuver) of --config / --scenario / --maneuver."""
-    from antenna_drake.cli.common import check_scenario_overrides
-    from antenna_drake.config.controllers import default_controller_config
-    from antenna_drake.config.maneuver import get_maneuver
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.config.run import RunConfig, load_run_config
-    from antenna_drake.scenario import load_scenario
-
     run = load_run_config(args.config) if args.config else RunConfig()
     if args.scenario is not None:
         run.scenario = args.scenario
@@ -106,10 +114,6 @@ def _resolve_run(args):
 
 
 def _closed_loop(run, scenario, maneuver, load):
-    from antenna_drake.control.health import SimulationHealthError
-    from antenna_drake.control.simulate import simulate_run
-    from antenna_drake.sizing import size_logs
-
     try:
         result = simulate_run(run, scenario, maneuver)
         note = ""
@@ -121,8 +125,6 @@ def _closed_loop(run, scenario, maneuver, load):
 
 
 def run(args) -> CommandResult:
-    from antenna_drake import sizing
-
     _check_args(args)
     if args.out is not None:
         from antenna_drake.outputs.folders import check_output_dir
@@ -160,8 +162,6 @@ def run(args) -> CommandResult:
 
 
 def _data(results, load) -> dict:
-    from antenna_drake.sizing import ten_tonne_reading
-
     by = {r.source: r.to_dict() for r in results}
     return {**load.to_dict(), "ten_tonne_reading": ten_tonne_reading(load),
             "closed_form": by.get("closed_form"), "closed_loop": by.get("closed_loop"),
@@ -170,14 +170,6 @@ def _data(results, load) -> dict:
 
 
 def _write(args, results, data) -> dict:
-    from antenna_drake.cli.outputs import csv_text
-    from antenna_drake.outputs.files import atomic_write_text
-    from antenna_drake.outputs.folders import staged_output_dir
-    from antenna_drake.outputs.formats import atomic_write_json
-    from antenna_drake.plots.common import save_png
-    from antenna_drake.plots.sizing import plot_sizing
-    from antenna_drake.sizing import sizing_table
-
     cols, rows = sizing_table(results)
     with staged_output_dir(args.out, args.force, command="size") as stage:
         names = {"json": atomic_write_json(stage.path / "sizing.json", data),

@@ -6,6 +6,8 @@ import argparse
 import signal
 import sys
 
+from antenna_drake import sweep as sw
+from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -14,7 +16,9 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.parameters import help_table
 from antenna_drake.progress import add_progress_arguments, progress_enabled
+from antenna_drake.sweep.dask_client import quiet_distributed
 
 NAME = "sweep"
 HELP = ("sweep pose / stiffness / payload / geometry parameters (grid or seeded random) and write "
@@ -60,26 +64,26 @@ def _epilog() -> str:
     import re
     import textwrap
 
-    from antenna_drake.parameters import help_table
-    from antenna_drake.sweep import METRICS
 
     def first_line(cls) -> str:
         line = (cls.__doc__ or "").strip().splitlines()[0]
         return re.sub(r":\w+:`~?([^`]+)`", r"\1", line)
 
-    metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in METRICS.items())
+    metrics = "\n".join(f"  {n:<15} {first_line(c)}" for n, c in sw.METRICS.items())  # as registered now (plug-ins too)
+    limits = textwrap.fill(
+        "within_limits (the last column): 1 where an ok sample keeps every limit its metrics check (leg "
+        "lengths, the static and dynamic force maxima and the closed loop's force against the drive's peak force, its "
+        "nut speed against actuator.speed_limit_m_s), 0 beyond one; the JSON counts them (samples_beyond_limits).",
+        width=100)
     status = textwrap.fill(
         "exit status: 0 done; 2 bad input or a refused output path (before any work); 3 the Dask cluster lost "
         "its workers or its scheduler; 1 a file could not be written mid-run; 130/143 Ctrl-C/SIGTERM. After 1, 3, "
         "130 and 143 the finished chunks stay in FILE.parts/: rerun the same command to resume.", width=100)
     return ("parameters (--grid NAME=START:STOP:COUNT, --random NAME=LO:HI; name, allowed range, meaning):\n"
-            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{status}")
+            f"{help_table()}\n\nmetrics (--metrics):\n{metrics}\n\n{limits}\n\n{status}")
 
 
 def add_arguments(parser):
-    from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
-    from antenna_drake.sweep import METRICS
-
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = _epilog()
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
@@ -90,7 +94,7 @@ def add_arguments(parser):
                         help="number of random draws (with --random)")
     parser.add_argument("--seed", type=_seed, default=0, help="seed of the random draws (default 0)")
     parser.add_argument("--metrics", default=None, metavar="LIST",
-                        help=f"comma-separated metrics (available: {', '.join(METRICS)}; kinematics is always "
+                        help=f"comma-separated metrics (available: {', '.join(sw.METRICS)}; kinematics is always "
                              "included; default: all but tracking, which runs one closed-loop simulation per scenario)")
     parser.add_argument("--out", required=True, metavar="FILE.csv",
                         help="result file (CSV); with --force only a sweep result antenna-drake wrote is replaced")
@@ -217,8 +221,6 @@ def run(args) -> CommandResult:
 
 
 def _run(args) -> CommandResult:
-    from antenna_drake import sweep as sw
-
     try:
         spec = sw.make_spec(args.grid, args.random, args.samples, args.seed)
         names = list(sw.CLI_DEFAULT_METRICS) if args.metrics is None else [m.strip() for m in args.metrics.split(",") if m.strip()]
@@ -243,8 +245,6 @@ def _run(args) -> CommandResult:
         _check_maps_folder(args.maps, args.force)
     scenario = load_scenario_arg(args)
     import contextlib
-
-    from antenna_drake.sweep.dask_client import quiet_distributed
 
     try:
         with quiet_distributed(restore=False) if args.scheduler is not None else contextlib.nullcontext():

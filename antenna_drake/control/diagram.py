@@ -13,8 +13,8 @@ from the true plant state, never from the sensors. Controllers, sensors and
 wind are discrete (zero-order hold), so no Python runs inside the plant's
 derivative evaluations.
 
-``leg_model="ideal_force"`` is the first round's plant (an ideal force source
-on a rigid leg); with ``exact_state=True`` the first round's controller reads
+``leg_model="ideal_force"`` is the idealised plant (an ideal force source
+on a rigid leg); with ``exact_state=True`` the idealised controller reads
 the exact plant pose and twist there (kept for comparison only).
 """
 
@@ -28,6 +28,10 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from antenna_drake import kinematics as kin
+from antenna_drake.analysis import equilibrium as eqm
+from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
+from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
+from antenna_drake.closed_form import ClosedFormModel
 from antenna_drake.config.controllers import DEFAULT_CONTROLLER, WorkspaceControllerConfig, default_controller_config
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.sensors import SensorsConfig
@@ -59,12 +63,9 @@ def closure_frequency_error(scenario, bushing_stiffness_n_per_m: float) -> np.nd
     ``M_Bi`` the leg's kinetic lumping at B_i and ``x_Bi`` the motion of B_i
     (:func:`antenna_drake.analysis.reduced.reduced_model`, initial position). Inversely proportional to k_b.
     """
-    import scipy.linalg
-
-    from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
-
     red = reduced_model(scenario, scenario.home_pose)
-    w2, Phi = scipy.linalg.eigh(red.K, red.M)
+    w2, Phi = red.frequencies_hz, red.mode_shapes
+    w2 = (2 * np.pi * w2) ** 2
     M_B, T = leg_lumped_masses(scenario, scenario.home_pose)  # (6, 3, 3), (6, 3, 6)
     f_B = np.einsum("kij,kjl,lm->mki", M_B, T, Phi)  # (mode, leg, 3): M_Bi x_Bi per unit modal amplitude
     num = np.einsum("mki,mki->m", f_B, f_B)
@@ -91,7 +92,6 @@ def closed_loop_bushing_stiffness(scenario, series_elastic: bool = True,
         k0 = MIN_BUSHING_TO_LEG_STIFFNESS * k
         e0 = float(np.max(closure_frequency_error(scenario, k0)))
         return float(np.clip(max(k0, k0 * e0 / float(tolerance)), 1e6, 1e13))
-    from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
 
     f_max = float(home_frequencies_hz(scenario)[-1])
     S = float(scenario.upper_link.mass_kg) * (2 * np.pi * MIN_SEPARATION_RATIO * f_max) ** 2
@@ -105,8 +105,6 @@ def with_structural_damping(scenario, damping_ratio: float):
     highest mechanism mode w_max). A scenario whose legs already have damping
     keeps it.
     """
-    from antenna_drake.analysis.modal import home_frequencies_hz
-
     c0 = float(scenario.legs.damping_n_s_per_m)
     if c0 > 0 or damping_ratio <= 0:
         return scenario, c0
@@ -258,8 +256,6 @@ class ClosedLoop:
 
         Returns the equilibrium's actuator forces and what the sensors read.
         """
-        from antenna_drake.analysis import equilibrium as eqm
-
         ap = self.plant
         X0 = ap.geometry.home_pose if X0 is None else np.asarray(X0, float)
         pctx = ap.plant.GetMyMutableContextFromRoot(root_context)
@@ -325,7 +321,7 @@ def build_closed_loop(
     controller : a registered controller config (default: the scenario's, else cascade).
     leg_model : "series_elastic" or "ideal_force" (default the scenario's ``leg_model``).
     sensors : sensor suite (default :class:`SensorsConfig`).
-    exact_state : ideal_force legs only: the first round's Fig. 11 controller on the exact state.
+    exact_state : ideal_force legs only: the Fig. 11 controller on the exact state (idealised).
     wind : wind load (None for none).
     leg_springs : ideal_force legs only: add the leg springs in parallel with the force sources.
     coulomb : include the actuators' Coulomb friction.
@@ -340,14 +336,12 @@ def build_closed_loop(
     sensor_errors : what the sensors read wrong (:class:`antenna_drake.control.model_error.SensorErrors`;
         None: exact scale and no thermal growth).
     """
-    from antenna_drake.closed_form import ClosedFormModel
-
     leg_model = leg_model or scenario.leg_model
     se = leg_model == "series_elastic"
     if exact_state and se:
         from antenna_drake.config.validation import ConfigError
 
-        raise ConfigError("exact_state_feedback applies to leg_model ideal_force only (the first round's plant)")
+        raise ConfigError("exact_state_feedback applies to leg_model ideal_force only (the idealised plant)")
     ctrl_scenario = scenario if controller_scenario is None else controller_scenario
     model = ClosedFormModel(ctrl_scenario) if controller_model is None else controller_model
     ctrl_cfg = _resolve_controller(scenario, controller)

@@ -16,6 +16,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.model_error import ModelErrorConfig
+from antenna_drake.parameters import scale_body_masses
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,8 +80,6 @@ def controller_scenario(scenario, error: ModelErrorConfig | None, model_scale: f
 
     Returns None when the model is exact (the controller then uses the plant's own scenario).
     """
-    from antenna_drake.parameters import scale_body_masses
-
     scale = float(model_scale) * (1.0 + (0.0 if error is None else float(error.payload_mass)))
     no_terms = error is None or (error.leg_stiffness == 0.0 and error.reflected_mass == 0.0 and
                                  error.friction == 0.0 and error.joint_position_m == 0.0 and
@@ -97,7 +96,7 @@ def controller_scenario(scenario, error: ModelErrorConfig | None, model_scale: f
     s = rp(s, legs=rp(s.legs, stiffness_n_per_m=s.legs.stiffness_n_per_m * (1.0 + float(error.leg_stiffness))),
            actuator=rp(a, rotor_inertia_kg_m2=a.rotor_inertia_kg_m2 * (1.0 + float(error.reflected_mass)),
                        viscous_friction_n_s_per_m=a.viscous_friction_n_s_per_m * f,
-                       coulomb_friction_n=a.coulomb_friction_n * f))
+                       coulomb_friction_n=a.coulomb_friction_n * f, stiction_friction_n=a.stiction_friction_n * f))
     dA, dB = joint_offsets(error)
     if np.any(dA) or np.any(dB):
         g = scenario.geometry()

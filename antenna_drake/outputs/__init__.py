@@ -1,6 +1,6 @@
 """What antenna-drake writes, and how: one layer for every output file and folder.
 
-Modules (each imports only the standard library, numpy for :mod:`formats`):
+Modules (each imports only the standard library, numpy for :mod:`formats`, except :mod:`metadata`):
 
 * :mod:`~antenna_drake.outputs.errors`: the errors (refused before any work, failed while writing).
 * :mod:`~antenna_drake.outputs.files`: inputs read only when they are regular files (a FIFO never blocks);
@@ -9,7 +9,8 @@ Modules (each imports only the standard library, numpy for :mod:`formats`):
   holder, so that a later run removes exactly those after a crash.
 * :mod:`~antenna_drake.outputs.folders`: output folders with an ownership marker, staged and swapped in whole.
 * :mod:`~antenna_drake.outputs.formats`: strict JSON (NaN and infinity as ``null`` with their reasons).
-* :mod:`~antenna_drake.outputs.metadata`: what produced a result (versions, machine, scenario, seed).
+* :mod:`~antenna_drake.outputs.metadata`: what produced a result (versions, machine, scenario, seed); it
+  reads the scenario's YAML, so it sits a layer up (import it by its own name).
 * :mod:`~antenna_drake.outputs.signals`: SIGINT/SIGTERM held back where an interruption would do harm.
 
 The sweep's store (:mod:`antenna_drake.sweep.store`) and the single ``--out`` files of the commands
@@ -31,7 +32,6 @@ _WHERE = {
                 "check_output_parent", "dir_has_content", "foreign_entries", "free_sibling", "make_parents",
                 "remove_empty_folders", "remove_leftovers", "staged_output_dir"),
     "formats": ("atomic_write_json", "finite_data", "to_json"),
-    "metadata": ("git_revision", "package_versions", "run_metadata"),
     "signals": ("HeldExtensionImports", "signals_held"),
 }
 _MODULE_OF = {name: mod for mod, names in _WHERE.items() for name in names}

@@ -14,6 +14,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from antenna_drake.outputs.files import atomic_write_text
+from antenna_drake.outputs.folders import staged_output_dir
+from antenna_drake.outputs.formats import atomic_write_json
+from antenna_drake.outputs.metadata import run_metadata
 from antenna_drake.paper.band_studies import study_control_uncertainty, study_hypotheses, study_uncertainty
 from antenna_drake.paper.sizing_study import study_sizing
 from antenna_drake.paper.studies import (
@@ -72,10 +76,6 @@ def _previous_times(out: Path, names: list[str]) -> list[float] | None:
 
 def run(opt: ReproduceOptions) -> dict:
     """Run the studies and write everything into ``opt.out``; returns the summary."""
-    from antenna_drake.outputs.files import atomic_write_text
-    from antenna_drake.outputs.folders import staged_output_dir
-    from antenna_drake.outputs.formats import atomic_write_json
-    from antenna_drake.outputs.metadata import run_metadata
 
     out = Path(opt.out)
     names = list(opt.only) if opt.only else list(STUDIES)

@@ -42,6 +42,8 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake.outputs import files, locks
+from antenna_drake.outputs.signals import signals_held
+from antenna_drake.sweep.chunks import STATUSES
 from antenna_drake.sweep.errors import SweepOutputError, SweepWriteError
 
 FORMAT = "antenna-drake sweep parts 2"
@@ -216,8 +218,6 @@ def OutputLock(out: Path, field: str = "out") -> locks.OutputLock:  # noqa: N802
 # ----------------------------------------------------------------------
 def _looks_like_chunk(data: bytes) -> bool:
     """True when ``data`` is a chunk file's content: CSV rows of an integer sample index ... a status ..."""
-    from antenna_drake.sweep.chunks import STATUSES
-
     if not data or not data.endswith(b"\n"):
         return False
     try:
@@ -449,8 +449,6 @@ class PartsStore:
         a finished chunk unrecorded, recomputed by the resumed run (one CI run of the resume test, whose SIGINT
         follows the appearance of the third chunk file, found 4 files and reused 3).
         """
-        from antenna_drake.outputs.signals import signals_held
-
         name = self.chunk_name(index, chunk_id)
         data = text.encode("utf-8")
         rec = {"chunk": int(index), "file": name, "rows": data.count(b"\n"), "bytes": len(data),

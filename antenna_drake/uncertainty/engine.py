@@ -17,6 +17,7 @@ import dataclasses
 import numpy as np
 
 from antenna_drake.parameters import PARAMETERS, apply_parameters, get_parameter
+from antenna_drake.sweep import evaluate_samples
 from antenna_drake.uncertainty.metrics import StudyMetric, scenario_key
 
 
@@ -80,8 +81,6 @@ def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int 
 
     ``columns`` are registry parameter names and names of ``metric.study_parameters``.
     """
-    from antenna_drake.sweep import evaluate_samples
-
     columns = list(columns)
     rows = np.atleast_2d(np.asarray(rows, float))
     study_names = list(metric.study_parameters)
@@ -107,6 +106,8 @@ def evaluate_rows(scenario, metric: StudyMetric, columns, rows, *, workers: int 
             val = tuple(float(x) for x in study_rows[i])
             local[i] = table.setdefault(key, val) != val
         m = metric.with_study_table(keys, table)
+    if not reg:  # only study parameters vary (e.g. the controller's model error): nothing for the sweep engine
+        local[:] = True
     out = RowResults({c: np.full(rows.shape[0], np.nan) for c in metric.columns},
                      np.array(["ok"] * rows.shape[0], dtype=object), np.array([""] * rows.shape[0], dtype=object),
                      "sweep" if not local.all() else "in-process")
