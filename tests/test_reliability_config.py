@@ -86,12 +86,12 @@ def _load_metadata_module(path: Path):
 @pytest.mark.skipif(shutil.which("git") is None, reason="needs git")
 def test_git_revision_is_only_the_packages_own_checkout(tmp_path):
     """A copy installed inside someone else's repository must not report that repository's commit."""
-    src = Path(__file__).resolve().parent.parent / "antenna_drake" / "metadata.py"
+    src = Path(__file__).resolve().parent.parent / "antenna_drake" / "outputs" / "metadata.py"
 
     def repo(root: Path, package_dir: Path) -> str:
         root.mkdir(parents=True)
-        package_dir.mkdir(parents=True, exist_ok=True)
-        shutil.copy(src, package_dir / "metadata.py")
+        (package_dir / "outputs").mkdir(parents=True, exist_ok=True)
+        shutil.copy(src, package_dir / "outputs" / "metadata.py")
         git = ["git", "-C", str(root), "-c", "user.name=t", "-c", "user.email=t@t"]
         subprocess.run(["git", "init", "-q", str(root)], check=True)
         subprocess.run([*git, "add", "-A"], check=True)
@@ -100,8 +100,9 @@ def test_git_revision_is_only_the_packages_own_checkout(tmp_path):
 
     own = tmp_path / "own"
     head = repo(own, own / "antenna_drake")
-    assert _load_metadata_module(own / "antenna_drake" / "metadata.py").git_revision() == head
+    assert _load_metadata_module(own / "antenna_drake" / "outputs" / "metadata.py").git_revision() == head
     other = tmp_path / "project"
     repo(other, other / "venv" / "site-packages" / "antenna_drake")
-    assert _load_metadata_module(other / "venv" / "site-packages" / "antenna_drake" / "metadata.py").git_revision() \
+    assert _load_metadata_module(other / "venv" / "site-packages" / "antenna_drake" / "outputs" /
+                                 "metadata.py").git_revision() \
         is None
