@@ -39,6 +39,7 @@ from antenna_drake.analysis.modal import modal_analysis
 from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_dir
 from antenna_drake.config.uncertainty import CalibrationCovariance
 from antenna_drake.kinematics import pose_from_rpy_deg
+from antenna_drake.outputs.files import read_regular_prefix
 from antenna_drake.parameters import ParameterError, apply_parameters, scenario_parameters
 from antenna_drake.parameters import get_parameter as _get
 
@@ -287,8 +288,6 @@ def fit_id_line(scenario_text: str) -> str:
 
 def fit_id(path: str | Path) -> str | None:
     """The fit id a scenario or covariance file written by ``calibrate --out`` ends with (None without one)."""
-    from antenna_drake.outputs.files import read_regular_prefix
-
     data = read_regular_prefix(path, 1 << 24) or b""
     last = data.rstrip(b"\n").rsplit(b"\n", 1)[-1].decode("utf-8", errors="replace")
     return last[len(FIT_ID_PREFIX):].strip() if last.startswith(FIT_ID_PREFIX) else None

@@ -16,6 +16,8 @@ from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.uncertainty import load_uncertainty
 from antenna_drake.paper.predictions import default_uncertainty_path, predict
 from antenna_drake.progress import progress_enabled
+from antenna_drake.sweep.dask_client import SchedulerAddress, check_scheduler
+from antenna_drake.sweep.errors import SweepSpecError
 from antenna_drake.uncertainty.model_error import bias_per_term, range_edges
 
 NAME = "predict"
@@ -101,9 +103,6 @@ def run(args) -> CommandResult:
                          "have no network wait); leave it out or give --scheduler")
     scheduler = None
     if args.scheduler is not None:
-        from antenna_drake.sweep.dask_client import SchedulerAddress, check_scheduler
-        from antenna_drake.sweep.errors import SweepSpecError
-
         try:
             check_scheduler(args.scheduler, None)
         except SweepSpecError as err:
@@ -117,8 +116,6 @@ def run(args) -> CommandResult:
     if args.samples is None:
         args.samples = DEFAULT_SAMPLES
     load_scenario_arg(args)  # refuse a bad scenario or --set before any work
-    from antenna_drake.sweep.errors import SweepSpecError
-
     try:
         p = predict(args.study, args.scenario, overrides=args.overrides, uncertainty=args.uncertainty,
                     covariance=args.covariance, frequency_uncertainty_rel=args.frequency_uncertainty,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from pathlib import Path
 
 from antenna_drake import sweep as sw
 from antenna_drake.analysis.defaults import HARMONIC_FORCE_N, MODAL_DAMPING_RATIO
@@ -16,6 +17,8 @@ from antenna_drake.cli.common import (
     finite_float,
     load_scenario_arg,
 )
+from antenna_drake.outputs.files import lstat_or_none, read_regular_prefix
+from antenna_drake.outputs.formats import is_antenna_drake_png
 from antenna_drake.parameters import help_table
 from antenna_drake.progress import add_progress_arguments, progress_enabled
 from antenna_drake.sweep.dask_client import quiet_distributed
@@ -172,11 +175,6 @@ MAPS_FORCE_METRICS = ("static_forces", "dynamic_forces")
 def _check_maps_folder(folder: str, force: bool) -> None:
     """Refuse, before the sweep, a --maps folder whose workspace_maps.png cannot or must not be written."""
     import stat
-    from pathlib import Path
-
-    from antenna_drake.outputs.files import lstat_or_none, read_regular_prefix
-    from antenna_drake.outputs.formats import is_antenna_drake_png
-
     if folder == "":
         raise UsageError("--maps: must name a folder (got an empty string)")
     p = Path(folder)

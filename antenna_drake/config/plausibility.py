@@ -41,6 +41,7 @@ import numpy as np
 
 from antenna_drake.config import validation as v
 from antenna_drake.config.yaml_io import check_regular_file
+from antenna_drake.outputs.files import read_input_bytes
 
 #: Lightest body of a real mechanism, kg (1 mg).
 MIN_BODY_MASS_KG = 1.0e-6
@@ -122,8 +123,6 @@ def _check_referenced_files(path: Path, field: str, E, seen: set, depth: int = 0
     regular, bounded file too: Drake's parser would wait forever on a FIFO among them. Included model files are
     checked the same way, to :data:`MAX_INCLUDE_DEPTH` levels."""
     import xml.etree.ElementTree as ET
-
-    from antenna_drake.outputs.files import read_input_bytes
 
     key = os.path.realpath(path)
     if key in seen:

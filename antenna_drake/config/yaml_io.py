@@ -40,6 +40,8 @@ import typing
 from pathlib import Path
 
 from antenna_drake.config.validation import ConfigError
+from antenna_drake.outputs.errors import InputFileError
+from antenna_drake.outputs.files import read_input_bytes
 
 #: Largest configuration file read, bytes.
 MAX_CONFIG_BYTES = 1_000_000
@@ -92,9 +94,6 @@ def read_config_text(path: str | Path, what: str = "configuration file",
     """The UTF-8 text of a regular file of at most :data:`MAX_CONFIG_BYTES` bytes."""
     p = Path(path)
     check_regular_file(p, what, MAX_CONFIG_BYTES, error)
-    from antenna_drake.outputs.errors import InputFileError
-    from antenna_drake.outputs.files import read_input_bytes
-
     try:  # opened non-blocking and checked again: a FIFO put there after the check never blocks
         data = read_input_bytes(p, f"{what} {p}", MAX_CONFIG_BYTES + 1)
     except InputFileError as e:

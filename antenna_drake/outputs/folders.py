@@ -48,6 +48,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
+from antenna_drake import __version__
 from antenna_drake.outputs import files
 from antenna_drake.outputs.errors import OutputExistsError, OutputWriteError
 from antenna_drake.outputs.files import atomic_write_text, tmp_name
@@ -317,8 +318,6 @@ def _replace_dir(src: Path, dst: Path) -> None:
 
 
 def _marker_text(folder: Path, command: str | None, complete: bool, names: list[str] | None) -> str:
-    from antenna_drake import __version__
-
     d = {"format": MARKER_FORMAT, "written_by": "antenna-drake", "version": __version__,
          "command": command or "antenna-drake", "pid": os.getpid(),
          "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),

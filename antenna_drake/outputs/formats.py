@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from antenna_drake import __version__
 from antenna_drake.outputs.files import atomic_write_text
 
 
@@ -112,6 +113,4 @@ def is_antenna_drake_png(data: bytes | None) -> bool:
 
 def png_metadata() -> dict:
     """``metadata=`` of ``Figure.savefig`` that marks a PNG as antenna-drake's."""
-    from antenna_drake import __version__
-
     return {"Software": f"{PNG_SOFTWARE_PREFIX} {__version__}"}

@@ -8,6 +8,8 @@ import subprocess
 from importlib import metadata as _md
 from pathlib import Path
 
+from antenna_drake.config.scenario import scenario_to_yaml
+
 
 def package_versions() -> dict:
     out = {"python": platform.python_version()}
@@ -53,8 +55,6 @@ def run_metadata(scenario=None, seed: int | None = None, extra: dict | None = No
         "seed": seed,
     }
     if scenario is not None:
-        from antenna_drake.config.scenario import scenario_to_yaml
-
         d["scenario_name"] = scenario.name
         d["scenario_yaml"] = scenario_to_yaml(scenario)
     if extra:
