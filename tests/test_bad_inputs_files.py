@@ -83,7 +83,8 @@ CASES = [
     (["modal", "--set", "model.sdf_url={tmp}/mesh_fifo.urdf"], r"model\.sdf_url = .*refers to mesh\.obj: is not a "
                                                                 r"regular file"),
     (["modal", "--set", "model.sdf_url={tmp}/inc_file_url.sdf"], r"model\.sdf_url = .*refers to file://.*part\.sdf"),
-    (["modal", "--set", "model.sdf_url={tmp}/not_xml.sdf"], r"model\.sdf_url = .*not_xml\.sdf is not an XML model"),
+    (["modal", "--set", "model.sdf_url={tmp}/not_xml.sdf"], r"model\.sdf_url = .*not_xml\.sdf cannot be parsed as an "
+                                                             r"XML model"),
     (["simulate", "--set", "model.sdf_url={tmp}/inc_fifo.sdf", "--out", "{tmp}/never"], r"model\.sdf_url = .*refers"),
     # flags that cannot apply together, and empty values that would mean "none"
     ([*FRF, "--physical-damping", "--damping-ratio", "0.05"], r"--damping-ratio 0\.05 applies to modal damping; "

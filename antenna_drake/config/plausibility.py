@@ -131,7 +131,7 @@ def _check_referenced_files(path: Path, field: str, E, seen: set, depth: int = 0
     try:
         root = ET.fromstring(read_input_bytes(path, f"{field}: {path}", MAX_MODEL_FILE_BYTES))
     except ET.ParseError as e:
-        raise E(f"{field}: {path} is not an XML model file ({e})") from None
+        raise E(f"{field}: {path} cannot be parsed as an XML model file ({e})") from None
     except ValueError as e:
         raise E(str(e)) from None
     refs = [el.text.strip() for el in root.iter() if el.tag == "uri" and el.text and el.text.strip()]
