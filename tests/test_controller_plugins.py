@@ -88,7 +88,8 @@ def test_registry_errors_name_the_registered_controllers():
 
 
 def test_cascade_gains_are_derived_from_the_plant():
-    """K_p = 0.5 k, K_i = 0.1 x 2 pi f_1; IFF only where the first mode is below f_s / 40."""
+    """K_p = ratio k, K_i = fraction x 2 pi f_1 (the config's ratio and fraction); IFF only where the first mode is
+    below f_s / 40."""
     from antenna_drake.analysis.modal import modal_analysis
     from antenna_drake.closed_form import ClosedFormModel
     from antenna_drake.control.controllers.cascade import CascadeController
@@ -99,8 +100,9 @@ def test_cascade_gains_are_derived_from_the_plant():
         c = CascadeController(CascadeControllerConfig(), ctx)
         f1 = modal_analysis(s, s.home_pose, method="rigid_loop").frequencies_hz[0]
         g = c.gains()
-        assert g["servo_kp_n_per_m"] == pytest.approx(0.5 * s.legs.stiffness_n_per_m)
-        assert g["integral_gain_1_per_s"] == pytest.approx(0.1 * 2 * np.pi * f1)
+        cfg = CascadeControllerConfig()
+        assert g["servo_kp_n_per_m"] == pytest.approx(cfg.servo_stiffness_ratio * s.legs.stiffness_n_per_m)
+        assert g["integral_gain_1_per_s"] == pytest.approx(cfg.pointing_bandwidth_fraction * 2 * np.pi * f1)
         assert g["first_mode_hz"] == pytest.approx(f1)
         assert (g["iff_gain_m_per_n_s"] > 0) is iff
 
@@ -143,15 +145,18 @@ def test_controller_linearization_predicts_its_update():
     assert np.abs(got - pred).max() < 1e-5 * scale
 
 
-def test_cascade_update_is_the_documented_servo_law():
+@pytest.mark.parametrize("highpass", [0.0, 0.1])
+def test_cascade_update_is_the_documented_servo_law(highpass):
     """The update's one matrix product against the law written out leg by leg (CascadeController._servo_matrix)."""
     from antenna_drake.closed_form import ClosedFormModel
     from antenna_drake.control.controllers.cascade import CascadeController
     from antenna_drake.rotations import pose_error_one
 
     s = load_scenario("paper_calibrated")  # IFF active: every term present
-    c = CascadeController(CascadeControllerConfig(), make_context(s, ClosedFormModel(s), 1e-3, True))
+    c = CascadeController(CascadeControllerConfig(iff_highpass_fraction=highpass),
+                          make_context(s, ClosedFormModel(s), 1e-3, True))
     assert c.g_iff > 0 and c.ki > 0
+    assert c.w_hp == pytest.approx(highpass * 2 * np.pi * c.ctx.first_mode_hz, rel=1e-12)
     rng = np.random.default_rng(11)
     X_d = s.home_pose + np.r_[0.0, 0.0, 0.0, np.radians([2.0, -3.0, 4.0])]
     V_d, A_d = rng.normal(0, 0.05, 6), rng.normal(0, 0.1, 6)
@@ -163,6 +168,7 @@ def test_cascade_update_is_the_documented_servo_law():
     x[12:18] = X_d + rng.normal(0, 1e-5, 6)
     x[30:36] = X_d
     x[36:42] = rng.normal(0, 100, 6)
+    x[42:48] = rng.normal(0, 300, 6)  # the low-pass of the force error
     got = c.update(x.copy(), u, 0.5)
     # the law, leg by leg, from the reference computed directly
     f_ff, J_d, A_inv, x_ff, v_ff, u_ff = c._reference_direct(X_d, V_d, A_d)
@@ -173,15 +179,18 @@ def test_cascade_update_is_the_documented_servo_law():
     X_est = X1 - A_inv @ (pk.lengths(X1) - l_est)
     eta = x[18:24] + c.ki * T * pose_error_one(x[30:36], X_est)
     df = f_lc - f_ff
-    v_iff = -g * df - w * x[24:30]
+    e = df - x[42:48]  # high-passed: the IFF's input
+    lp = x[42:48] + T * c.w_hp * (df - x[42:48])
+    v_iff = -g * e - w * x[24:30]
     iff = x[24:30] + T * v_iff
-    a_iff = -g * (df - x[36:42]) / T
+    a_iff = -g * (e - x[36:42]) / T
     cmd = (u_ff + m * a_iff + c.kp * (x_ff + J_d @ eta + iff - l_enc) + c.kv * (v_ff + v_iff - (l_enc - x[6:12]) / T))
     np.testing.assert_allclose(got[:6], cmd, rtol=1e-9, atol=1e-6)  # terms of 1e5 N cancel: rounding
     np.testing.assert_allclose(got[12:18], X_est, atol=1e-15)
     np.testing.assert_allclose(got[18:24], eta, atol=1e-15)
     np.testing.assert_allclose(got[24:30], iff, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(got[36:42], df, rtol=1e-12)
+    np.testing.assert_allclose(got[36:42], e, rtol=1e-12)
+    np.testing.assert_allclose(got[42:48], lp, rtol=1e-12)
     # the reference: x_ff pre-compensates the spring, v_ff is the leg rate within the speed limit
     legs_d = pk.legs(X_d)
     ldot, lddot = leg_acceleration(pk, X_d, V_d, A_d, legs_d)

@@ -256,3 +256,30 @@ def test_loop_over_maneuver_and_workspace_reports_the_worst_pose(tmp_path):
 def test_loop_pose_options_refuse_bad_input_in_one_line(args, msg):
     r = _cli(*args, timeout=120)
     assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper_calibrated", "paper_10t"])
+def test_default_cascade_margin_requirement_over_the_paper_maneuver_and_the_workspace(name):
+    """Disk margin >= 6 dB and 40 deg, delay margin >= 2 control periods at every pose of the paper maneuver (start,
+    middle, end) and of the 3 x 3 grid over +-20 deg; a grid pose whose static drive forces exceed the drive limit
+    cannot be held (and is not analysed)."""
+    from antenna_drake.config.maneuver import get_maneuver
+    from antenna_drake.loop_analysis.pose_margins import maneuver_poses, workspace_poses
+
+    s = load_scenario(name)
+    poses = maneuver_poses(get_maneuver("paper"), s.home_pose, 3)[1:] + workspace_poses(s.home_pose, 3)
+    analysed = 0
+    for p in poses:
+        home = np.allclose(p["X"], s.home_pose)
+        cl, ctx, setup = L.build_loop_model(s, pose=None if home else p["X"])
+        if np.abs(setup["static_drive_forces_n"]).max() > s.legs.force_limit_n:
+            assert not home and abs(p["X"][4]) > 0  # only tilted poses of the heavy load
+            continue
+        lp = L.discrete_loop(cl, ctx)
+        r = M.drive_margins(lp)
+        where = np.degrees(p["X"][3:]).round(3).tolist()
+        assert r["disk_margin_db"] >= 6.0 and r["disk_margin_deg"] >= 40.0, (where, r["disk_margin_deg"])
+        assert r["delay_margin_ms"] >= 2e3 * lp.T, (where, r["delay_margin_ms"])
+        analysed += 1
+    assert analysed >= 8

@@ -110,7 +110,7 @@ class CascadeControllerConfig:
         x_cmd = IK(X_d) + J eta + f_ff / k - iff                      motor-side length command
         u     = f_ff + m_a lddot_d + b ldot_d + F_c sat(ldot_d / v_s)
                 + K_p (x_cmd - l_enc) + K_v (ldot_d - ldot_enc)        motor servo (collocated)
-        iff'  = g (f_lc - f_ff) - w_c iff                              integral force feedback
+        iff'  = g HP(f_lc - f_ff) - w_c iff                            integral force feedback (HP: high-pass)
 
     ``f_ff``: the workspace inverse dynamics of the desired motion (Fig. 11).
     Gains left at 0 are derived from the plant, as documented per field.
@@ -122,10 +122,12 @@ class CascadeControllerConfig:
     control_period_s: float = 1.0e-3
     # Motor servo stiffness as a multiple of the leg stiffness, K_p = ratio * k, 1. The reflected
     # motor mass anchors the legs at the structural frequencies, so a soft servo keeps its crossover
-    # below the structure (the shipped scenarios' margins for 0.5, 1 and 2 are in the README).
-    servo_stiffness_ratio: float = 0.5
-    # Damping ratio of the reflected mass on K_p + k: K_v = 2 zeta sqrt((K_p + k) m_a) - b, 1.
-    servo_damping_ratio: float = 0.7
+    # below the structure. The defaults of the servo and the IFF are chosen for the margins of all six
+    # drives at once over the workspace (docs/loop_margins.md; antenna-drake loop --workspace-grid).
+    servo_stiffness_ratio: float = 0.3
+    # Damping ratio of the reflected mass on K_p + k: K_v = 2 zeta sqrt((K_p + k) m_a) - b, 1
+    # (0: 0.9 where the IFF acts, 0.7 where it does not).
+    servo_damping_ratio: float = 0.0
     # Pointing (task-space integral) bandwidth as a fraction of the first locked-actuator mode f_1:
     # K_i = 2 pi f_1 * fraction, 1.
     pointing_bandwidth_fraction: float = 0.1
@@ -141,9 +143,13 @@ class CascadeControllerConfig:
     active_damping: bool = True
     # IFF gain g as a multiple of 2 pi f_1 / k (g = 1 / c of a damper in series with the leg spring
     # whose corner k / c is at f_1 times this), 1.
-    iff_tuning: float = 0.3
+    iff_tuning: float = 0.15
     # IFF leak corner w_c as a fraction of 2 pi f_1 (a leaky integrator: no drift on static force errors), 1.
     iff_leak_fraction: float = 0.1
+    # Corner of a first-order high-pass on the force error the IFF integrates, as a fraction of 2 pi f_1
+    # (0: none). It keeps the IFF from yielding to steady and slow force errors (a model that is too heavy,
+    # the statics of a slew), which the pointing integral would otherwise have to take back, 1.
+    iff_highpass_fraction: float = 0.1
     # Feed the inverse dynamics of the desired motion forward (Fig. 11 as feed-forward); False: statics only.
     inverse_dynamics_feedforward: bool = True
     # Integral action on the estimated pose (False: P-only pointing, for comparison).
@@ -153,13 +159,14 @@ class CascadeControllerConfig:
         p = "controller"
         _period(self.control_period_s, f"{p}.control_period_s")
         v.in_range(self.servo_stiffness_ratio, f"{p}.servo_stiffness_ratio", 0.0, 1e4, lo_open=True)
-        v.in_range(self.servo_damping_ratio, f"{p}.servo_damping_ratio", 0.0, 10.0, lo_open=True)
+        v.in_range(self.servo_damping_ratio, f"{p}.servo_damping_ratio", 0.0, 10.0)
         v.in_range(self.pointing_bandwidth_fraction, f"{p}.pointing_bandwidth_fraction", 0.0, 1.0, lo_open=True)
         _gain(self.servo_kp_n_per_m, f"{p}.servo_kp_n_per_m", "N/m")
         _gain(self.servo_kv_n_s_per_m, f"{p}.servo_kv_n_s_per_m", "N s/m")
         _gain(self.integral_gain_1_per_s, f"{p}.integral_gain_1_per_s", "1/s")
         v.in_range(self.iff_tuning, f"{p}.iff_tuning", 0.0, 100.0)
         v.in_range(self.iff_leak_fraction, f"{p}.iff_leak_fraction", 0.0, 10.0, lo_open=True)
+        v.in_range(self.iff_highpass_fraction, f"{p}.iff_highpass_fraction", 0.0, 10.0)
         for name in ("active_damping", "inverse_dynamics_feedforward", "integral_action"):
             v.boolean(getattr(self, name), f"{p}.{name}")
 

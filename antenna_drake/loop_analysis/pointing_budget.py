@@ -142,7 +142,8 @@ def stiff_variant(scenario, controller, factor: float, sensors: SensorsConfig | 
                          f"choose a smaller factor")
     held = r(c, servo_kp_n_per_m=g["servo_kp_n_per_m"], servo_kv_n_s_per_m=g["servo_kv_n_s_per_m"],
              integral_gain_1_per_s=g["integral_gain_1_per_s"] if c.integral_action else 0.0,
-             iff_tuning=c.iff_tuning * (f1 / f1s) * factor, iff_leak_fraction=c.iff_leak_fraction * f1 / f1s)
+             iff_tuning=c.iff_tuning * (f1 / f1s) * factor, iff_leak_fraction=c.iff_leak_fraction * f1 / f1s,
+             iff_highpass_fraction=c.iff_highpass_fraction * f1 / f1s)
     return stiff, held, factor * closed_loop_bushing_stiffness(scenario)
 
 

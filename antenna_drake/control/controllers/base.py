@@ -189,6 +189,14 @@ class SampledController(LeafSystem):
     def declare_extra_outputs(self) -> None:
         """Hook for optional outputs such as ``estimated_pose`` (read them from the discrete state)."""
 
+    def state_scales(self):
+        """Typical size of each state entry (scalar or (STATE_SIZE,)), the floor of :meth:`linearize`'s steps.
+
+        A state that sits at zero at the operating point but holds forces of kN gets a step of that size,
+        so the update's rounding (large terms cancel) does not swamp the difference.
+        """
+        return 1.0
+
     # -- Drake plumbing ---------------------------------------------------------
     def state_output(self, name: str, sl: slice):
         """Declare output ``name`` as the slice ``sl`` of the discrete state (kept in a group of its own)."""
@@ -224,22 +232,24 @@ class SampledController(LeafSystem):
     def linearize(self, x0: np.ndarray, u0: dict, t: float = 0.0, step: float = 1e-7):
         """(A, B) of ``x[k+1] = A x[k] + sum_n B[n] u_n[k]`` about (x0, u0), central differences.
 
-        Steps are relative to each entry's scale (``step * max(1, |x|)``).
+        Steps are relative to each entry's scale (``step * max(s, |x|)``, ``s`` from :meth:`state_scales` for
+        the state, 1 for the inputs).
         """
         x0 = np.asarray(x0, float)
+        scales = np.broadcast_to(np.asarray(self.state_scales(), float), x0.shape)
         f0 = self.update(x0.copy(), {k: v.copy() for k, v in u0.items()}, t)
         n = x0.size
 
-        def col(fun, base):
+        def col(fun, base, scale=None):
             J = np.zeros((n, base.size))
             for j in range(base.size):
-                h = step * max(1.0, abs(float(base[j])))
+                h = step * max(1.0 if scale is None else float(scale[j]), abs(float(base[j])))
                 e = np.zeros(base.size)
                 e[j] = h
                 J[:, j] = (fun(base + e) - fun(base - e)) / (2 * h)
             return J
 
-        A = col(lambda xx: self.update(xx, {k: v.copy() for k, v in u0.items()}, t), x0)
+        A = col(lambda xx: self.update(xx, {k: v.copy() for k, v in u0.items()}, t), x0, scales)
         B = {}
         for name, val in u0.items():
             B[name] = col(lambda uu, name=name: self.update(x0.copy(), {**u0, name: uu}, t), np.asarray(val, float))

@@ -17,7 +17,20 @@ law. Why this structure (series-elastic legs, the paper's mount):
 * integral force feedback (a leaky integral of the load-cell force error
   subtracted from the motor position command) puts a damper in series with
   each leg spring and damps the structural modes, which the leg springs
-  (no material damping) leave undamped otherwise.
+  (no material damping) leave undamped otherwise. The force error is
+  high-passed first (corner ``iff_highpass_fraction`` of the first mode): a
+  steady or slow force error (a model that is too heavy, the changing statics
+  of a slew) would otherwise make the motor yield, and the slow pointing
+  integral would have to take that back, as tracking error.
+
+Tuning (the defaults): with all six drives broken at once two mechanisms limit
+the margins. Near the servo's crossover (tens of Hz) the sensor latency, the
+hold and the drive lag eat phase: a softer servo and a smaller IFF gain help.
+At a few Hz, on the heavy payload, the pointing integral meets the slow, real
+open-loop unstable poles (under force commands nothing holds the motors'
+positions): more servo damping and a softer servo help.
+The high-pass on the IFF gives back the pointing accuracy the softer servo
+costs. ``antenna-drake loop --workspace-grid N`` measures the result.
 
 The pose estimate describes the platform when the encoders sampled it
 (``measurement_delay_periods`` ago): the pointing error compares it with the
@@ -25,7 +38,7 @@ desired pose of that instant (a delay line in the state), so the integral does
 not wind up on the sensors' latency during a move.
 
 State: ``[u (6), l_enc previous (6), X_est (6), eta (6), iff (6), X_d delay line (6 L),
-previous force error (6)]``.
+previous IFF input (6), low-pass of the force error (6)]``.
 """
 
 from __future__ import annotations
@@ -47,6 +60,9 @@ from antenna_drake.rotations import pose_error_one
 
 #: Integral force feedback is used when the first locked-actuator mode is at most this fraction of the control rate.
 IFF_MAX_MODE_FRACTION = 1.0 / 40.0
+#: The servo's damping ratio when ``servo_damping_ratio`` is 0: with IFF (its low-frequency margin on a heavy
+#: payload wants more damping) and without (a light, stiff mount: more damping costs delay margin).
+SERVO_DAMPING_WITH_IFF, SERVO_DAMPING_WITHOUT_IFF = 0.9, 0.7
 
 
 class CascadeController(SampledController):
@@ -65,20 +81,22 @@ class CascadeController(SampledController):
         c = context
         k, m_a, b = c.leg_stiffness_n_per_m, c.reflected_mass_kg, c.viscous_friction_n_s_per_m
         w1 = 2 * math.pi * c.first_mode_hz
+        self.iff_active = bool(config.active_damping and c.first_mode_hz <= IFF_MAX_MODE_FRACTION / c.control_period_s)
+        self.zeta = config.servo_damping_ratio or (SERVO_DAMPING_WITH_IFF if self.iff_active
+                                                   else SERVO_DAMPING_WITHOUT_IFF)
         self.kp = config.servo_kp_n_per_m or config.servo_stiffness_ratio * k
-        self.kv = config.servo_kv_n_s_per_m or max(
-            2 * config.servo_damping_ratio * math.sqrt((self.kp + k) * m_a) - b, 0.0)
+        self.kv = config.servo_kv_n_s_per_m or max(2 * self.zeta * math.sqrt((self.kp + k) * m_a) - b, 0.0)
         self.ki = (config.integral_gain_1_per_s or config.pointing_bandwidth_fraction * w1) \
             if config.integral_action else 0.0
-        self.iff_active = bool(config.active_damping and c.first_mode_hz <= IFF_MAX_MODE_FRACTION / c.control_period_s)
         self.g_iff = config.iff_tuning * w1 / k if self.iff_active else 0.0
         self.w_leak = config.iff_leak_fraction * w1
+        self.w_hp = config.iff_highpass_fraction * w1 if self.iff_active else 0.0
         self._k, self._m, self._b = k, m_a, b
         self._fc, self._vs, self._vmax = c.coulomb_friction_n, c.coulomb_smoothing_speed_m_s, c.speed_limit_m_s
         self._pk = PoseKinematics(c.geometry)
         self._dynamics = c.model.actuator_forces_single
         self._delay = int(c.measurement_delay_periods)
-        self.STATE_SIZE = self.BASE_STATE_SIZE + 6 * self._delay + 6
+        self.STATE_SIZE = self.BASE_STATE_SIZE + 6 * self._delay + 12
         super().__init__(context, "cascade_controller")
         self._servo = self._servo_matrix()
         self._tabulate()
@@ -86,10 +104,20 @@ class CascadeController(SampledController):
     def declare_extra_outputs(self) -> None:
         self.state_output("estimated_pose", slice(12, 18))
 
+    def state_scales(self) -> np.ndarray:
+        """Forces (the command, the previous IFF input, the low-pass) on the scale of the drive force limit, N."""
+        s = np.ones(int(self.STATE_SIZE))
+        n_line = 30 + 6 * self._delay
+        f = max(1.0, float(self.ctx.force_limit_n))  # the law is linear in these: a large step is exact
+        s[0:6] = f
+        s[n_line:] = f
+        return s
+
     def gains(self) -> dict:
         """The gains in use (derived or given), with units in the keys."""
-        return {"servo_kp_n_per_m": self.kp, "servo_kv_n_s_per_m": self.kv, "integral_gain_1_per_s": self.ki,
-                "iff_gain_m_per_n_s": self.g_iff, "iff_leak_rad_s": self.w_leak,
+        return {"servo_kp_n_per_m": self.kp, "servo_kv_n_s_per_m": self.kv, "servo_damping_ratio": self.zeta,
+                "integral_gain_1_per_s": self.ki,
+                "iff_gain_m_per_n_s": self.g_iff, "iff_leak_rad_s": self.w_leak, "iff_highpass_rad_s": self.w_hp,
                 "first_mode_hz": self.ctx.first_mode_hz, "reflected_mass_kg": self._m}
 
     # -- the reference: leg-space quantities of the desired motion ----------------
@@ -170,7 +198,7 @@ class CascadeController(SampledController):
         eta = x[18:24] + (self.ki * T) * pose_error_one(line[:6], X_est)
         # The servo law (see _servo_matrix) in one product with the reference, readings and state.
         cmd_iff_df = self._servo @ np.concatenate([l_enc, f_lc, f_ff, x_ff, u_ff, v_ff, x[6:12], x[24:30],
-                                                   x[n_line:], J_d @ eta])
+                                                   x[n_line:n_line + 6], J_d @ eta, x[n_line + 6:]])
         return np.concatenate([cmd_iff_df[:6], l_enc, X_est, eta, cmd_iff_df[6:12], line[6:], u["desired_pose"],
                                cmd_iff_df[12:]])
 
@@ -189,32 +217,40 @@ class CascadeController(SampledController):
         return out
 
     def _servo_matrix(self) -> np.ndarray:
-        """(18, 60) M with [u, iff, df] = M [l_enc, f_lc, f_ff, x_ff, u_ff, v_ff, l_prev, iff_prev, df_prev, J eta].
+        """(24, 66) M with [u, iff, e, lp] = M [l_enc, f_lc, f_ff, x_ff, u_ff, v_ff, l_prev, iff_prev, e_prev, J eta,
+        lp_prev].
 
-        Per leg (T the period, g the IFF gain, w the leak)::
+        Per leg (T the period, g the IFF gain, w the leak, w_h the high-pass corner)::
 
             df    = f_lc - f_ff                          load-cell force error
-            v_iff = -g df - w iff_prev                   IFF: the motor yields to the force error (a damper in
+            e     = df - lp_prev                         what the IFF sees: df high-passed (w_h = 0: df itself)
+            lp    = lp_prev + T w_h (df - lp_prev)       the low-pass the high-pass takes away
+            v_iff = -g e - w iff_prev                    IFF: the motor yields to the force error (a damper in
             iff   = iff_prev + T v_iff                   series with the leg spring), as position, velocity
-            a_iff = -g (df - df_prev) / T                and acceleration commands through the servo
+            a_iff = -g (e - e_prev) / T                  and acceleration commands through the servo
             u     = u_ff + m_a a_iff + kp (x_ff + J eta + iff - l_enc) + kv (v_ff + v_iff - (l_enc - l_prev) / T)
         """
-        T, g, w, m, kp, kv = self.period_s, self.g_iff, self.w_leak, self._m, self.kp, self.kv
-        cols = ("l_enc", "f_lc", "f_ff", "x_ff", "u_ff", "v_ff", "l_prev", "iff_prev", "df_prev", "J_eta")
+        T, g, w, m, kp, kv, wh = self.period_s, self.g_iff, self.w_leak, self._m, self.kp, self.kv, self.w_hp
+        cols = ("l_enc", "f_lc", "f_ff", "x_ff", "u_ff", "v_ff", "l_prev", "iff_prev", "df_prev", "J_eta", "lp_prev")
         c = {n: i for i, n in enumerate(cols)}
-        coef_df = {"f_lc": 1.0, "f_ff": -1.0}
-        coef_v_iff = {"f_lc": -g, "f_ff": g, "iff_prev": -w}
-        coef_iff = {"iff_prev": 1.0, **{k: T * v for k, v in coef_v_iff.items() if k != "iff_prev"}}
+        coef_df = {"f_lc": 1.0, "f_ff": -1.0, "lp_prev": -1.0}  # e
+        # without the high-pass the low-pass state stays at zero (not an integrator that nothing drives)
+        coef_lp = {"lp_prev": 1.0 - T * wh, "f_lc": T * wh, "f_ff": -T * wh} if wh > 0 else {}
+        coef_v_iff = {k: -g * v for k, v in coef_df.items()}
+        coef_v_iff["iff_prev"] = -w
+        coef_iff = {k: T * v for k, v in coef_v_iff.items() if k != "iff_prev"}
         coef_iff["iff_prev"] = 1.0 - T * w
-        coef_u: dict[str, float] = {"u_ff": 1.0, "f_lc": -m * g / T, "f_ff": m * g / T, "df_prev": m * g / T,
-                                    "x_ff": kp, "J_eta": kp, "l_enc": -kp - kv / T, "v_ff": kv, "l_prev": kv / T}
+        coef_u: dict[str, float] = {"u_ff": 1.0, "df_prev": m * g / T, "x_ff": kp, "J_eta": kp,
+                                    "l_enc": -kp - kv / T, "v_ff": kv, "l_prev": kv / T}
+        for k, v in coef_df.items():
+            coef_u[k] = coef_u.get(k, 0.0) - m * g / T * v
         for k, v in coef_iff.items():
             coef_u[k] = coef_u.get(k, 0.0) + kp * v
         for k, v in coef_v_iff.items():
             coef_u[k] = coef_u.get(k, 0.0) + kv * v
-        M = np.zeros((18, 60))
+        M = np.zeros((24, 66))
         eye = np.eye(6)
-        for row, coefs in ((0, coef_u), (1, coef_iff), (2, coef_df)):
+        for row, coefs in ((0, coef_u), (1, coef_iff), (2, coef_df), (3, coef_lp)):
             for k, v in coefs.items():
                 M[6 * row:6 * row + 6, 6 * c[k]:6 * c[k] + 6] += v * eye
         return M
@@ -223,8 +259,9 @@ class CascadeController(SampledController):
         X_d = u0["desired_pose"]
         z = np.zeros(6)
         f_ff = self._reference(X_d, u0["desired_twist"], u0["desired_acceleration"], 0.0)[0]
-        x = np.concatenate([z, u0["encoder_leg_lengths"], X_d, z, z, np.tile(X_d, self._delay),
-                            u0["load_cell_forces"] - f_ff])
+        df0 = u0["load_cell_forces"] - f_ff
+        lp0 = df0 if self.w_hp > 0 else z  # the high-pass settled on the static force error
+        x = np.concatenate([z, u0["encoder_leg_lengths"], X_d, z, z, np.tile(X_d, self._delay), df0 - lp0, lp0])
         # The servo holding the static load: one update from the rest state (the encoder reading repeated).
         return self.update(x, u0, 0.0)
 
