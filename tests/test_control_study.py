@@ -115,7 +115,7 @@ def test_stiff_variant_holds_the_nominal_gains(calibrated):
     stiff, held, _ = stiff_variant(calibrated, c, 2.0)
     g0, g1 = derived_gains(calibrated, c), derived_gains(stiff, held)
     for k in ("servo_kp_n_per_m", "servo_kv_n_s_per_m", "integral_gain_1_per_s", "iff_gain_m_per_n_s",
-              "iff_leak_rad_s"):
+              "iff_leak_rad_s", "iff_highpass_rad_s"):
         assert g1[k] == pytest.approx(g0[k], rel=1e-12), k
     assert g1["first_mode_hz"] > 1.3 * g0["first_mode_hz"]  # the structure did get stiffer
     with pytest.raises(ValueError, match="switch integral force feedback off"):
