@@ -180,7 +180,7 @@ def test_cascade_update_is_the_documented_servo_law(highpass):
     eta = x[18:24] + c.ki * T * pose_error_one(x[30:36], X_est)
     df = f_lc - f_ff
     e = df - x[42:48]  # high-passed: the IFF's input
-    lp = x[42:48] + T * c.w_hp * (df - x[42:48])
+    lp = x[42:48] + T * c.w_hp * (df - x[42:48]) if c.w_hp > 0 else 0 * df  # no high-pass: held at zero
     v_iff = -g * e - w * x[24:30]
     iff = x[24:30] + T * v_iff
     a_iff = -g * (e - x[36:42]) / T
@@ -190,7 +190,7 @@ def test_cascade_update_is_the_documented_servo_law(highpass):
     np.testing.assert_allclose(got[18:24], eta, atol=1e-15)
     np.testing.assert_allclose(got[24:30], iff, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(got[36:42], e, rtol=1e-12)
-    np.testing.assert_allclose(got[42:48], lp, rtol=1e-12)
+    np.testing.assert_allclose(got[42:48], lp, rtol=1e-12, atol=0)
     # the reference: x_ff pre-compensates the spring, v_ff is the leg rate within the speed limit
     legs_d = pk.legs(X_d)
     ldot, lddot = leg_acceleration(pk, X_d, V_d, A_d, legs_d)

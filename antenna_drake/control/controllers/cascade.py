@@ -224,7 +224,7 @@ class CascadeController(SampledController):
 
             df    = f_lc - f_ff                          load-cell force error
             e     = df - lp_prev                         what the IFF sees: df high-passed (w_h = 0: df itself)
-            lp    = lp_prev + T w_h (df - lp_prev)       the low-pass the high-pass takes away
+            lp    = lp_prev + T w_h (df - lp_prev)       the low-pass the high-pass takes away (w_h = 0: lp = 0)
             v_iff = -g e - w iff_prev                    IFF: the motor yields to the force error (a damper in
             iff   = iff_prev + T v_iff                   series with the leg spring), as position, velocity
             a_iff = -g (e - e_prev) / T                  and acceleration commands through the servo
