@@ -160,8 +160,10 @@ def run(args) -> CommandResult:
             **{k: r.get(k) for k in drive_keys},
             "derived_gains": cl.controller.gains() if hasattr(cl.controller, "gains") else {}}
     if pose_set:
-        for k in ("stable", "disk_margin_db", "disk_margin_deg", "delay_margin_ms", "gain_margin_interval_db",
-                  "open_loop_unstable_poles", "gain_margin_db", "phase_margin_deg", "sensitivity_peak_db"):
+        for k in ("stable", "disk_margin_db", "disk_margin_deg", "disk_margin_hz", "delay_margin_ms",
+                  "delay_margin_hz", "gain_margin_interval_db", "gain_margin_interval_hz", "open_loop_unstable_poles",
+                  "gain_margin_db", "gain_margin_hz", "phase_margin_deg", "phase_margin_hz", "sensitivity_peak_db",
+                  "sensitivity_peak_hz"):
             data[k] = pm[k]
         data.update(pose_set=set_info, worst_pose=pm["worst_pose"], worst_pose_by_key=pm["worst_pose_by_key"],
                     poses=pm["poses"], unholdable_poses=pm["unholdable_poses"])
@@ -210,13 +212,13 @@ def run(args) -> CommandResult:
                          f"{u['max_static_leg_force_n']:.4g} N of drive force (limit {u['force_limit_n']:.4g} N)")
         where = " (worst pose)"
     lines += [
-        f"stable {data['stable']}; worst leg {r['worst_leg']}{where}: gain margin {_fmt(data['gain_margin_db'])} dB "
-        f"at {_fmt(r['gain_margin_hz'])} Hz, phase margin {_fmt(data['phase_margin_deg'])} deg at "
-        f"{_fmt(r['phase_margin_hz'])} Hz, sensitivity peak {_fmt(data['sensitivity_peak_db'])} dB at "
-        f"{_fmt(r['sensitivity_peak_hz'])} Hz",
-        *_margin_lines(data if not pose_set else {**r, **{k: data[k] for k in (
-            "disk_margin_db", "disk_margin_deg", "delay_margin_ms", "gain_margin_interval_db",
-            "open_loop_unstable_poles")}}, " (worst over the poses)" if pose_set else ""),
+        f"stable {data['stable']}; worst leg {r['worst_leg']}"
+        f"{' (at the worst pose; each figure the worst over the poses)' if pose_set else ''}: "
+        f"gain margin {_fmt(data['gain_margin_db'])} dB "
+        f"at {_fmt(data['gain_margin_hz'])} Hz, phase margin {_fmt(data['phase_margin_deg'])} deg at "
+        f"{_fmt(data['phase_margin_hz'])} Hz, sensitivity peak {_fmt(data['sensitivity_peak_db'])} dB at "
+        f"{_fmt(data['sensitivity_peak_hz'])} Hz",
+        *_margin_lines(data, " (worst over the poses)" if pose_set else ""),
         f"lightest closed-loop pole{where} {lp['frequency_hz']:.4g} Hz, damping ratio {lp['damping_ratio']:.3g}",
         f"wind disturbance{where}: peak {d['peak_max_rotation_error_deg_per_n']:.4g} deg/N at "
         f"{d['peak_frequency_hz']:.4g} Hz, DC (0 Hz) {d['dc_max_rotation_error_deg_per_n']:.4g} deg/N, "

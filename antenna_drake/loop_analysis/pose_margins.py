@@ -13,8 +13,6 @@ left out of the worst values.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 #: Largest workspace grid (N x N poses).
@@ -51,22 +49,24 @@ def _pose_record(p: dict) -> dict:
 
 
 def _worst(records: list[dict]) -> dict:
-    """The worst value of each figure over the poses (margins: smallest; sensitivity peak: largest)."""
-    def vals(k):
-        return [r[k] for r in records if r.get(k) is not None]
-
+    """The worst value of each figure over the poses (margins: smallest; sensitivity peak: largest), each with the
+    frequency of that value at its pose."""
     out: dict = {"stable": all(r["stable"] for r in records)}
-    for k in ("disk_margin_db", "disk_margin_deg", "phase_margin_deg"):
-        v = vals(k)
-        out[k] = min(v) if v else None
-    dm = vals("delay_margin_ms")
-    out["delay_margin_ms"] = min(dm) if len(dm) == len(records) else (min(dm) if dm else None)
-    gm = vals("gain_margin_db")
-    out["gain_margin_db"] = min(gm, key=abs) if gm else None
-    sp = vals("sensitivity_peak_db")
-    out["sensitivity_peak_db"] = max(sp) if sp else None
-    gi = vals("gain_margin_interval_db")
-    out["gain_margin_interval_db"] = [max(g[0] for g in gi), min(g[1] for g in gi)] if gi else None
+    for k, hz, largest in (("disk_margin_db", "disk_margin_hz", False), ("disk_margin_deg", "disk_margin_hz", False),
+                           ("phase_margin_deg", "phase_margin_hz", False), ("delay_margin_ms", "delay_margin_hz", False),
+                           ("gain_margin_db", "gain_margin_hz", False),
+                           ("sensitivity_peak_db", "sensitivity_peak_hz", True)):
+        j = _argworst(records, k, largest)
+        out[k] = None if j is None else records[j][k]
+        out[hz] = None if j is None else records[j][hz]
+    gi = [r for r in records if r.get("gain_margin_interval_db") is not None]
+    if gi:
+        lo = max(gi, key=lambda r: r["gain_margin_interval_db"][0])
+        hi = min(gi, key=lambda r: r["gain_margin_interval_db"][1])
+        out["gain_margin_interval_db"] = [lo["gain_margin_interval_db"][0], hi["gain_margin_interval_db"][1]]
+        out["gain_margin_interval_hz"] = [lo["gain_margin_interval_hz"][0], hi["gain_margin_interval_hz"][1]]
+    else:
+        out["gain_margin_interval_db"] = out["gain_margin_interval_hz"] = None
     out["open_loop_unstable_poles"] = max(r["open_loop_unstable_poles"] for r in records)
     return out
 
@@ -133,12 +133,3 @@ def pose_margins(scenario, controller, poses: list[dict], *, model_scale: float 
     out["control_period_s"] = full[w]["control_period_s"]
     out["worst_pose_index"] = index[w]
     return out
-
-
-def finite_or_none(x):
-    """JSON-safe: None for NaN and infinities (lists element-wise)."""
-    if isinstance(x, list):
-        return [finite_or_none(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
