@@ -238,6 +238,9 @@ def test_loop_over_maneuver_and_workspace_reports_the_worst_pose(tmp_path):
                                             min(p["gain_margin_interval_db"][1] for p in poses)]
     w = min(poses, key=lambda p: p["disk_margin_deg"])
     assert d["worst_pose"] == {k: w[k] for k in ("t_s", "roll_deg", "pitch_deg", "yaw_deg")}
+    assert d["disk_margin_hz"] == w["disk_margin_hz"]  # each worst figure with its own frequency
+    wd = min(poses, key=lambda p: p["delay_margin_ms"])
+    assert d["delay_margin_hz"] == wd["delay_margin_hz"]
     rows = out.read_text().splitlines()
     assert rows[1].startswith("t_s,roll_deg,pitch_deg,yaw_deg,disk_margin_db") and len(rows) == 4
     g = _cli("--scenario", "paper_calibrated", "--workspace-grid", "2", "--num-frequencies", "20", "--json")
