@@ -57,7 +57,7 @@ def home_loop(calibrated):
 def test_budget_wind_term_agrees_with_the_linear_loop(budget):
     """Simulated wind term (run with wind minus the same run without) against the loop frozen along the slew."""
     w = budget.contribution("wind")
-    assert w.max_deg > 5e-4  # the 20 m/s wind matters at this scale
+    assert w.max_deg > 0.1 * budget.measured_boresight_max_deg  # the 20 m/s wind is a term that matters here
     assert w.linear_max_deg == pytest.approx(w.max_deg, rel=0.03)  # measured 0.1 %
     assert w.linear_rms_deg == pytest.approx(w.rms_deg, rel=0.05)  # measured 1 %
     # Mean and gusts are the linear parts of the same response: the gust term is what the gusts add.
@@ -126,7 +126,7 @@ def test_stiff_variant_holds_the_nominal_gains(calibrated):
 def test_steady_wind_error_scales_with_v_squared_in_simulation(calibrated):
     """Without integral action a steady wind leaves an offset: simulated at 10 and 20 m/s, ratio 4, as predicted."""
     p_only = CascadeControllerConfig(integral_action=False)
-    specs = [RunSpec(f"v{v:g}", calibrated, SimulationConfig(duration_s=1.5, controller=p_only, wind=WindConfig(
+    specs = [RunSpec(f"v{v:g}", calibrated, SimulationConfig(duration_s=3.0, controller=p_only, wind=WindConfig(
         mean_speed_m_s=v, turbulence_intensity=0.0)), None, "hold") for v in (10.0, 20.0)]
     r = run_all(specs)
     final = {v: r[f"v{v:g}"].summary["final_tracking_error_deg"] for v in (10.0, 20.0)}
