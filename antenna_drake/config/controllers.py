@@ -122,7 +122,7 @@ class CascadeControllerConfig:
     control_period_s: float = 1.0e-3
     # Motor servo stiffness as a multiple of the leg stiffness, K_p = ratio * k, 1. The reflected
     # motor mass anchors the legs at the structural frequencies, so a soft servo keeps its crossover
-    # below the structure (the shipped scenarios' margins for 0.5, 1 and 2 are in the README).
+    # below the structure (antenna-drake loop --set controller.KEY=... gives the margins of each choice).
     servo_stiffness_ratio: float = 0.5
     # Damping ratio of the reflected mass on K_p + k: K_v = 2 zeta sqrt((K_p + k) m_a) - b, 1.
     servo_damping_ratio: float = 0.7

@@ -14,7 +14,7 @@ every mechanism field marked required below (no silent antenna defaults for a
 different mechanism). Dotted overrides (``--set legs.stiffness_n_per_m=3e7``)
 are applied last, typed and validated like the file.
 
-Provenance of the shipped values (see README "Assumed geometry"):
+Provenance of the shipped values (see docs/scenarios.md, "Assumed geometry"):
 * Table 1 of the paper: link and platform masses and inertia tensors (given).
 * Leg stiffness K1 = 2e7 N/m and K2 = 3e7 N/m (given).
 * Joint layout, home height, link centre-of-mass offsets, stroke, force and
@@ -150,7 +150,7 @@ class ActuatorParams:
     inertia reflected to the nut is ``rotor_inertia_kg_m2 * (2 pi
     gear_ratio / screw_lead_m)^2`` (kg), a Drake joint actuator's reflected
     inertia on the nut's prismatic joint (axial only, no gravity, no lateral
-    mass). Shipped values (assumed, documented in the README): a 60 kN
+    mass). Shipped values (assumed, documented in docs/closed_loop.md): a 60 kN
     direct-drive ball-screw actuator, 20 mm lead, rotor plus screw 0.03 kg m^2
     at the motor (reflected mass 2961 kg), 1 m/s mechanical speed at 3000 rpm,
     limited by the drive to 0.25 m/s.

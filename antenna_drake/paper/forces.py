@@ -48,7 +48,7 @@ class Table2Setup:
     label: str = "H0: Table 1 masses, 10 t replaces the payload, sine swing"
 
 
-#: The first reading (README until 2026-12): kept for the hypothesis comparison.
+#: The first reading of the paper (before its hypotheses were tested): kept for the hypothesis comparison.
 FIRST_READING = Table2Setup()
 
 #: The study the report ships: the best-supported hypotheses H1-H3 (see antenna_drake.paper.hypotheses).

@@ -43,6 +43,9 @@ def plot_tracking_error(result, ax=None):
         a1.plot(t, e[:, i], label=lab)
     if "boresight_error_rad" in logs:  # what the beam sees: the angle between commanded and actual dish axis
         a1.plot(t, np.degrees(logs["boresight_error_rad"]), color="k", lw=1.4, label="boresight")
+    req = result.summary.get("pointing_requirement_deg") if isinstance(result.summary, dict) else None
+    if req is not None and np.isfinite(req):  # the boresight requirement of the run
+        a1.axhline(req, color="k", ls="--", lw=0.8, label=f"requirement {req:.3g} deg")
     a1.set_ylabel("rotation error, deg")
     load = _load(result)
     a1.set_title(f"{result.scenario_name}{', ' + load if load else ''} / {result.maneuver.name}: tracking error "

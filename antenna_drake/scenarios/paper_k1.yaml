@@ -1,7 +1,7 @@
 # The paper's mechanism (Zhang et al. 2022) with leg stiffness K1 = 2e7 N/m, no load.
 # Provenance: masses and inertia tensors are Table 1 (given); K1 is given;
 # everything else (joint layout, home height, centre-of-mass offsets, stroke,
-# limits, bushings) is assumed by antenna-drake (see README, "Assumed geometry").
+# limits, bushings) is assumed by antenna-drake (see docs/scenarios.md, "Assumed geometry").
 name: paper_k1
 description: "Paper mechanism, leg stiffness K1 = 2e7 N/m, no load (geometry assumed)"
 layout:                              # assumed symmetric 6-6 layout
@@ -34,7 +34,7 @@ legs:
   length_min_m: 1.00                 # assumed stroke
   length_max_m: 1.60
   force_limit_n: 60000.0             # assumed
-actuator:                            # assumed 60 kN direct-drive ball-screw actuator (README)
+actuator:                            # assumed 60 kN direct-drive ball-screw actuator (docs/closed_loop.md)
   rotor_inertia_kg_m2: 0.03          # rotor, brake and screw at the motor shaft
   gear_ratio: 1.0
   screw_lead_m: 0.02                 # reflected mass 0.03 (2 pi / 0.02)^2 = 2961 kg
