@@ -44,7 +44,8 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
-from antenna_drake.config.scenario import ScenarioError
+from antenna_drake.config.scenario import BushingParams, ScenarioError
+from antenna_drake.plant import build_plant
 
 METHODS = ("linearize", "rigid_loop")
 # Lowest closure mode / highest mechanism mode required by the linearization path.
@@ -217,7 +218,6 @@ class ModalAnalyser:
         m = self._models.get(k)
         if m is not None:
             return m
-        from antenna_drake.plant import build_plant
 
         sc = self.scenario
         if k != float(sc.legs.stiffness_n_per_m):
@@ -369,10 +369,10 @@ class ModalAnalyser:
         return M_r, K_r, c * J.T @ J, f, J, residual
 
     def _rigid_loop(self, X, k, check_workspace=True) -> ModalResult:
-        import scipy.linalg
+        from antenna_drake.analysis.reduced import generalized_eigh
 
         M_r, K_r, D_r, f, J, residual = self.rigid_loop_matrices(X, k, check_workspace=check_workspace)
-        w2, Phi = scipy.linalg.eigh(K_r, M_r)
+        w2, Phi = generalized_eigh(K_r, M_r)
         omega = np.sqrt(np.maximum(w2, 0.0))
         shapes, part, labels = normalise_shapes(Phi, self.geometry.characteristic_length_m)
         zeta = _damping_ratios(M_r, K_r, D_r, omega)
@@ -453,8 +453,6 @@ def home_frequencies_hz(scenario) -> np.ndarray:
     50 times cheaper than its YAML); at most 64 mechanisms are kept.
     """
     import dataclasses
-
-    from antenna_drake.config.scenario import BushingParams
 
     key = repr(dataclasses.replace(
         scenario, name="", description="", controller=None, bushing=BushingParams(),

@@ -25,8 +25,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from antenna_drake import __version__
 from antenna_drake import kinematics as kin
-from antenna_drake.config.scenario import Scenario, ScenarioError
+from antenna_drake.config.scenario import Scenario, ScenarioError, scenario_to_yaml
 from antenna_drake.parameters import PARAMETERS, apply_parameters, sample_poses
 from antenna_drake.sweep.errors import SweepSpecError
 from antenna_drake.sweep.metrics import GroupContext, Metric
@@ -61,18 +62,18 @@ class ChunkResult:
     build_time_s: float = 0.0  # time spent building them (s), part of compute_time_s
 
 
-#: The column after ``reason``: 1 where every limit a metric declares (:attr:`Metric.limits`) holds, 0 where a sample is
+#: The last column: 1 where every limit a metric declares (:attr:`Metric.limits`) holds, 0 where a sample is
 #: beyond one, empty (NaN) where the sample is not ``ok``.
 WITHIN_LIMITS = "within_limits"
 
 
 def result_columns(names: Sequence[str], metrics: Sequence[Metric]) -> list[str]:
-    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, ``within_limits``, the metric
-    columns."""
-    cols = ["sample_index", *names, "status", "reason", WITHIN_LIMITS]
+    """The CSV header: ``sample_index``, the parameters, ``status``, ``reason``, the metric columns and last
+    ``within_limits`` (after the columns it judges, so that they keep their places)."""
+    cols = ["sample_index", *names, "status", "reason"]
     for m in metrics:
         cols.extend(m.columns)
-    return cols
+    return [*cols, WITHIN_LIMITS]
 
 
 def _field(scenario: Scenario, path: str) -> float:
@@ -149,7 +150,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     names = list(task.names)
     n = task.rows.shape[0]
     cols = result_columns(names, task.metrics)
-    metric_cols = cols[len(names) + 4:]
+    metric_cols = cols[len(names) + 3:-1]
     values = {c: np.full(n, np.nan) for c in metric_cols}
     status = np.array(["ok"] * n, dtype=object)
     reason = np.array([""] * n, dtype=object)
@@ -199,7 +200,7 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
     w = csv.writer(buf, lineterminator="\n")
     for i in range(n):
         w.writerow([_fmt(int(task.sample_index[i])), *[_fmt(x) for x in task.rows[i]], status[i], reason[i],
-                    _fmt(inside[i]), *[_fmt(values[c][i]) for c in metric_cols]])
+                    *[_fmt(values[c][i]) for c in metric_cols], _fmt(inside[i])])
     counts = {s: int(np.sum(status == s)) for s in STATUSES}
     counts["beyond_limits"] = int(np.sum(inside == 0.0))
     return ChunkResult(task.index, task.chunk_id, buf.getvalue(), counts, time.perf_counter() - t0,
@@ -208,8 +209,6 @@ def run_chunk(task: ChunkTask) -> ChunkResult:
 
 def fingerprint(scenario: Scenario, names: Sequence[str], metrics: Sequence[Metric]) -> str:
     """SHA-256 (hex) of what decides a sweep's results: version, scenario, parameter names, metric settings."""
-    from antenna_drake import __version__
-    from antenna_drake.config.scenario import scenario_to_yaml
 
     doc = json.dumps({
         "version": __version__,
