@@ -152,7 +152,7 @@ def _run_with_stderr_on_a_terminal(argv, timeout_s=120):
     return proc.returncode, out.decode(), got.decode(errors="replace")
 
 
-def test_sweep_bar_on_a_terminal_silent_on_a_pipe_and_with_json(tmp_path):
+def test_sweep_bar_on_a_terminal_silent_on_a_pipe_and_with_json(tmp_path, capsys):
     code, out, err = _run_with_stderr_on_a_terminal([*CLI, *SWEEP, "--out", str(tmp_path / "a.csv")])
     assert code == 0, err
     assert "\r" in err and "sweep [" in err and "6/6 samples" in err and "samples/s" in err
@@ -162,12 +162,13 @@ def test_sweep_bar_on_a_terminal_silent_on_a_pipe_and_with_json(tmp_path):
     code, out, err = _run_with_stderr_on_a_terminal([*CLI, *SWEEP, "--out", str(tmp_path / "c.csv"),
                                                      "--no-progress"])
     assert code == 0 and err == ""
-    r = subprocess.run([*CLI, *SWEEP, "--out", str(tmp_path / "d.csv")], capture_output=True, text=True,
-                       timeout=120)
-    assert r.returncode == 0 and r.stderr == ""  # stderr a pipe: nothing
-    r = subprocess.run([*CLI, *SWEEP, "--out", str(tmp_path / "e.csv"), "--progress"], capture_output=True,
-                       text=True, timeout=120)
-    assert r.returncode == 0 and "\r" not in r.stderr and "6/6 samples" in r.stderr.splitlines()[-1]
+    from antenna_drake.cli import main
+
+    assert main([*SWEEP, "--out", str(tmp_path / "d.csv")]) == 0
+    assert capsys.readouterr().err == ""  # stderr not a terminal: nothing
+    assert main([*SWEEP, "--out", str(tmp_path / "e.csv"), "--progress"]) == 0
+    err = capsys.readouterr().err
+    assert "\r" not in err and "6/6 samples" in err.splitlines()[-1]  # forced: plain lines
 
 
 def test_info_accepts_no_progress(capsys):
