@@ -83,6 +83,7 @@ def plot_workspace(geometry: kin.Geometry, limit_deg: float = 25.0, count: int =
         ax.set_title(label)
         fig.colorbar(im, ax=ax)
     fig.suptitle(f"workspace (white: feasibility boundary; red: required +-{r:g} deg); stroke "
-                 f"[{geometry.leg_length_min_m:g}, {geometry.leg_length_max_m:g}] m")
+                 f"[{geometry.leg_length_min_m:g}, {geometry.leg_length_max_m:g}] m; kinematics: the same for "
+                 f"every payload")
     fig.tight_layout()
     return fig
