@@ -192,6 +192,8 @@ class Progress:
 
     def note(self, message: str) -> None:
         """One line about the run, shown even when the bar is off (a bar on screen is redrawn under it)."""
+        if self.stream is None:  # started without stderr
+            return
         try:
             if self._drawn:
                 self.stream.write("\r\x1b[K")

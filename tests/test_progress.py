@@ -74,6 +74,14 @@ def test_notes_are_shown_when_the_bar_is_off_and_do_not_break_a_bar():
     assert "\r\x1b[Ka worker was lost\n" in text  # the bar cleared before the note, redrawn after it
 
 
+def test_no_stderr_at_all_is_no_error(monkeypatch):
+    monkeypatch.setattr(pg.sys, "stderr", None)  # a process started with 2>&-
+    with pg.progress(2, "x", True) as p:
+        p.update(2)
+        p.note("a note nobody can read")
+    assert not p.enabled
+
+
 def test_stages_move_by_weight_and_name_the_running_stage(monkeypatch):
     clock = _Clock(monkeypatch)
     term = _Terminal()
