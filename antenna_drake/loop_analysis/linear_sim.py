@@ -316,7 +316,7 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     nodes_p = m.nodes.p
     last = nodes_p.size - 1
     nxt = np.minimum(np.arange(last + 1) + 1, last)
-    dA, dBw = m.A[nxt] - m.A, m.B_w[nxt] - m.B_w
+    dA = m.A[nxt] - m.A
     xi0_spline = CubicSpline(nodes_p, m.xi0, axis=0) if nodes_p.size > 1 else None
     n = m.A.shape[1]
     noise_std = sensor_error_std(config.sensors)
@@ -324,8 +324,12 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     logs = {k: np.empty((N, 6)) for k in ("desired_pose", "platform_pose", "actuator_forces_n",
                                            "commanded_forces_n", "actuator_speed_m_s")}
     ic = slice(m.n_p + m.n_z, n)
-    dGu = m.Gu[nxt] - m.Gu
-    dGn = m.G_nut[nxt] - m.G_nut
+    # (M, n, 18): the inputs' matrices side by side (drive commands and nut forces act on the plant rows)
+    B_in = np.zeros((m.A.shape[0], n, 18))
+    B_in[:, :m.n_p, :6] = m.Gu
+    B_in[:, :, 6:12] = m.B_w
+    B_in[:, :m.n_p, 12:] = m.G_nut
+    dB_in = B_in[nxt] - B_in
     i_speed, n_p = m.i_speed, m.n_p
     geometry = scenario.geometry()
     fc = float(scenario.actuator.coulomb_friction_n) if config.coulomb_friction else 0.0
@@ -347,17 +351,20 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
         # the controller's exact answer to the reference at the operating point (its nonlinear feed-forward)
         G = _interp_rows(t_ref, G_ref, tk) + xi0[:, ic]
         f[:, ic] = G - xi1[:, ic]
-        f[:, :m.n_p] += _interp_apply(m.Gu, dGu, seg, lam, G[:, :kin.NUM_LEGS] - 1e3 * xi0[:, m.i_drive])
+        # the inputs, in one product: drive commands' deviation, wind wrench, friction sliding at the nuts
+        u_in = np.zeros((b - a, 18))
+        u_in[:, :6] = G[:, :kin.NUM_LEGS] - 1e3 * xi0[:, m.i_drive]
         if config.wind is not None:
-            f += _interp_apply(m.B_w, dBw, seg, lam, wind_wrench(config.wind, Xd, tk))
+            u_in[:, 6:12] = wind_wrench(config.wind, Xd, tk)
         band = np.zeros((b - a, kin.NUM_LEGS))
         sliding = np.zeros((b - a, kin.NUM_LEGS))
         if fc > 0:  # Coulomb friction: sliding at the commanded nut speed, a damper F_c / v_s inside +-v_s
             v_ref = kin.leg_rates(geometry, Xd, Vd).length_rates
             slow = np.abs(v_ref) < vs
             sliding = np.where(slow, 0.0, -fc * np.sign(v_ref))
-            f[:, :m.n_p] += _interp_apply(m.G_nut, dGn, seg, lam, sliding)
+            u_in[:, 12:] = sliding
             band = np.where(slow, -fc / vs, 0.0)
+        f += _interp_apply(B_in, dB_in, seg, lam, u_in)
         if np.any(noise_std > 0):
             f += (rng.standard_normal((b - a, noise_std.size)) * noise_std) @ m.B_n.T
         chi = np.empty((b - a, n))
