@@ -280,8 +280,8 @@ def open_loop_model(scenario, X=None, *, actuators: str | None = None, center_of
                     structural_damping_ratio: float = 0.02) -> LinearModel:
     """The plant linearized at the static equilibrium at pose X (default home); see the module docstring.
 
-    ``actuators``: "free" (series-elastic legs, as simulated: the closed-loop bushing compensated in
-    series, the structural damping) or "locked" (the modal model, the scenario's own bushings);
+    ``actuators``: "free" (series-elastic legs, as simulated: the closed-loop bushing, the structural
+    damping; docs/leg_model.md) or "locked" (the modal model, the scenario's own bushings);
     default from ``scenario.leg_model``.
     """
     from antenna_drake.analysis import equilibrium as eqm
