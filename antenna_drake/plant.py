@@ -36,6 +36,7 @@ platform joint's q = [roll, pitch, yaw, x, y, z] and v = [w_WP_W, v_WC_W];
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
@@ -107,9 +108,14 @@ class AntennaPlant:
         self.universal_v_index = np.array([[j.velocity_start(), j.velocity_start() + 1] for j in self.universal_joints])
         #: v indices where the actuator forces act (actuator_i, or leg_i with locked actuators).
         self.actuated_v_index = self.actuator_v_index if self.series_elastic else self.leg_v_index
-        self._nq = self.plant.num_positions()
-        self._p_PB_T = np.ascontiguousarray(np.asarray(self.geometry.p_PB, float).T)
-        self._p_WA_T = np.ascontiguousarray(np.asarray(self.geometry.p_WA, float).T)
+        self._nq = nq = self.plant.num_positions()
+        if self.series_elastic:  # the per-sample spring path (spring_deflection_floats)
+            self._float_index = ([int(i) for i in self.platform_q_index], [nq + int(i) for i in self.platform_v_index])
+            self._float_legs = tuple(zip(map(tuple, np.asarray(self.geometry.p_PB, float).tolist()),
+                                         map(tuple, np.asarray(self.geometry.p_WA, float).tolist()),
+                                         np.asarray(self.home_lengths_m, float).tolist(),
+                                         [int(i) for i in self.actuator_q_index],
+                                         [nq + int(i) for i in self.actuator_v_index]))
 
     @property
     def actuation_matrix(self) -> np.ndarray:
@@ -155,19 +161,27 @@ class AntennaPlant:
         return l - self.home_lengths_m - q[..., self.actuator_q_index], rate
 
     def spring_deflection_one(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`spring_deflections_from_state` for one state x (sequence of nq + nv floats), small numpy ops."""
-        x = np.asarray(x, float)
-        nq = self._nq
-        X = x[self.platform_q_index]
-        V = x[nq + self.platform_v_index]
-        R = np.array(rpy_to_rotation_one(X[3], X[4], X[5])).reshape(3, 3)
-        r = R @ self._p_PB_T  # (3, 6)
-        d = r + (X[:3, None] - self._p_WA_T)
-        l = np.sqrt((d * d).sum(axis=0))
-        w = V[3:]
-        wxr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
-        rate = ((V[:3, None] + wxr) * d).sum(axis=0) / l - x[nq + self.actuator_v_index]
-        return l - self.home_lengths_m - x[self.actuator_q_index], rate
+        """:meth:`spring_deflections_from_state` for one state x (nq + nv numbers), in float arithmetic."""
+        d, rate = self.spring_deflection_floats(x.tolist() if isinstance(x, np.ndarray) else list(x))
+        return np.array(d), np.array(rate)
+
+    def spring_deflection_floats(self, x: list) -> tuple[list, list]:
+        """(extensions, rates) of the six springs as float lists, for one state given as a list (per-sample path)."""
+        iq, iv = self._float_index
+        px, py, pz, ro, pi, ya = (x[i] for i in iq[:6])
+        vx, vy, vz, wx, wy, wz = (x[i] for i in iv[:6])
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rpy_to_rotation_one(ro, pi, ya)
+        ext, rate = [], []
+        for (bx, by, bz), (ax, ay, az), home, ia, ja in self._float_legs:
+            rx = r00 * bx + r01 * by + r02 * bz
+            ry = r10 * bx + r11 * by + r12 * bz
+            rz = r20 * bx + r21 * by + r22 * bz
+            dx, dy, dz = px + rx - ax, py + ry - ay, pz + rz - az
+            l = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ext.append(l - home - x[ia])
+            rate.append(((vx + wy * rz - wz * ry) * dx + (vy + wz * rx - wx * rz) * dy
+                         + (vz + wx * ry - wy * rx) * dz) / l - x[ja])
+        return ext, rate
 
     def spring_deflection_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """(C_q, C_v), each (6, nq + nv): the spring extensions ``~ C_q dx`` and their rates ``~ C_v dx`` about a

@@ -247,11 +247,11 @@ class SensorSuite(LeafSystem):
         i_act = [int(i) for i in self._i_actuator]
         nk, c = -self._k, self._c
         parts = [("e" if f == self._measure_encoders else "l") for f in fns]
-        spring = self._ap.spring_deflection_one
+        spring = self._ap.spring_deflection_floats
 
         def forces(x: list) -> list:  # = -k (spring extension) - c (its rate), the spring from nut to B_i
             d, rate = spring(x)
-            return (nk * d - c * rate).tolist()
+            return [nk * a - c * b for a, b in zip(d, rate)]
         if self._errors is not None:
             se, sl = self._s_enc, self._s_lc
 
