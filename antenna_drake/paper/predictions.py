@@ -21,8 +21,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from antenna_drake import kinematics as kin
+from antenna_drake.calibration import covariance_path
+from antenna_drake.config.scenario import DEFAULT_SCENARIO, load_scenario, resolve_scenario_path, scenario_dir
+from antenna_drake.config.uncertainty import UncertaintyConfig, load_covariance, load_uncertainty
 from antenna_drake.paper import values as pv
-from antenna_drake.uncertainty.inputs import StudyParameter
+from antenna_drake.paper.forces import SHIPPED
+from antenna_drake.paper.hypotheses import evaluate_hypotheses
+from antenna_drake.uncertainty.inputs import StudyParameter, build_input_model
 from antenna_drake.uncertainty.metrics import (
     ClosedLoopMetric,
     ModalCase,
@@ -31,7 +36,8 @@ from antenna_drake.uncertainty.metrics import (
     SwingCase,
     SwingForcesMetric,
 )
-from antenna_drake.uncertainty.propagation import Entry, Study
+from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
+from antenna_drake.uncertainty.propagation import Entry, Study, propagate
 
 STUDIES = ("table2", "table3", "table4", "workspace", "control")
 #: Harmonic settings of Table 4 (Sec. 4.2): 500 N, zeta 0.02, 0-100 Hz, the 50-per-decade grid.
@@ -102,8 +108,6 @@ def table2_study(numbering: tuple[int, ...] | None = None, num_samples: int = 10
 
     ``None`` takes the numbering :func:`antenna_drake.paper.hypotheses.evaluate_hypotheses` chooses.
     """
-    from antenna_drake.paper.forces import SHIPPED
-    from antenna_drake.paper.hypotheses import evaluate_hypotheses
 
     signs = (1.0, 1.0)
     if numbering is None:
@@ -143,14 +147,13 @@ def workspace_study() -> Study:
 
 
 def control_study(controller_scenario=None, duration_s: float | None = None) -> Study:
-    """The closed-loop tracking of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
+    """The closed-loop pointing of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
 
-    The plant is each draw; the controller's model ``controller_scenario`` (the
-    nominal scenario, as :func:`predict` sets it: a controller designed for the
-    assumed values flying the uncertain mechanism).
+    The plant is each draw. The controller is designed for ``controller_scenario`` (None, as :func:`predict`
+    sets it: for each drawn mount itself, the mount as built and surveyed) and is told it wrong by the draw's
+    model error (the ``model_error_*`` quantities). A fixed ``controller_scenario`` instead makes every
+    difference between it and the draw a model error too (the assumed geometry's ranges are centimetres).
     """
-    from antenna_drake.uncertainty.model_error import STUDY_PARAMETERS
-
     metric = ClosedLoopMetric("paper", duration_s, controller_scenario)
     units = {"max_boresight_error_deg": "deg", "max_tracking_error_deg": "deg", "max_position_error_m": "m",
              "max_actuator_force_n": "N"}
@@ -158,8 +161,11 @@ def control_study(controller_scenario=None, duration_s: float | None = None) -> 
              "max_tracking_error_deg": "the largest roll/pitch/yaw component"}
     entries = [Entry(f"control.{c}", c, units[c], note=notes.get(c, "")) for c in metric.columns]
     return Study("control", "Closed-loop pointing of the paper maneuver", metric, entries, dict(STUDY_PARAMETERS),
-                 notes=["the controller's model error (model_error_* quantities) drawn beside the plant's assumed "
-                        "quantities; joint displacements in the directions of seed 0"])
+                 notes=["the controller is designed for each drawn mount and told it wrong by the drawn model error "
+                        "(model_error_* quantities); joint displacements in the directions of seed 0"
+                        if controller_scenario is None else
+                        "the controller is designed for one fixed mount: every difference of a draw from it is a "
+                        "model error, beside the model_error_* quantities"])
 
 
 def make_study(name: str, **options) -> Study:
@@ -178,16 +184,11 @@ def make_study(name: str, **options) -> Study:
 
 
 def default_uncertainty_path() -> Path:
-    from antenna_drake.config.scenario import scenario_dir
-
     return scenario_dir() / "uncertainty" / "paper_uncertainty.yaml"
 
 
 def scenario_covariance(scenario_name_or_path: str | None, config):
     """The calibration covariance of a scenario (or None) and where it came from, as ``config`` says."""
-    from antenna_drake.calibration import covariance_path
-    from antenna_drake.config.scenario import DEFAULT_SCENARIO, resolve_scenario_path
-    from antenna_drake.config.uncertainty import load_covariance
 
     choice = config.calibration_covariance
     if choice == "none":
@@ -219,14 +220,10 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
     """
     import dataclasses
 
-    from antenna_drake.config.scenario import load_scenario
-    from antenna_drake.config.uncertainty import UncertaintyConfig, load_uncertainty
-    from antenna_drake.uncertainty.inputs import build_input_model
-    from antenna_drake.uncertainty.propagation import propagate
 
     scenario = load_scenario(scenario_name_or_path, overrides)
     if isinstance(study, str):
-        st = make_study(study, **({"controller_scenario": scenario} if study == "control" else {}))
+        st = make_study(study)
     else:
         st = study
     cfg = uncertainty if isinstance(uncertainty, UncertaintyConfig) else \
