@@ -207,3 +207,16 @@ def test_no_python_runs_inside_a_derivative_evaluation():
         base.SampledController._do_update = orig
     steps = r.integrator_statistics["num_derivative_evaluations"]
     assert steps >= 2 * 20 and counts["controller"] <= 21 + 1
+
+
+def test_cli_refuses_the_light_drive_with_exit_2_and_the_reason(tmp_path, capsys):
+    """``--set actuator.rotor_inertia_kg_m2=1e-6 --set actuator.screw_lead_m=1``: exit 2, one line naming the mass
+    at the nut and its allowed range; no output folder left behind."""
+    from antenna_drake.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.002", "--set", "actuator.rotor_inertia_kg_m2=1e-6",
+                 "--set", "actuator.screw_lead_m=1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "mass at the nut, 3.95e-05 kg" in err and "allowed range >= " in err and "simulator_config" in err
+    assert not out.exists()
