@@ -16,7 +16,7 @@ and name the parameter, never a command-line flag.
 
 Examples
 --------
->>> from antenna_drake.scenario import load_scenario
+>>> from antenna_drake.config.scenario import load_scenario
 >>> s = apply_parameters(load_scenario("paper_10t"), {"payload_mass_kg": 5000.0})
 >>> round(s.payload.inertia_kg_m2[0], 3)
 1354.167
@@ -34,6 +34,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
+from antenna_drake.config.scenario import validate_scenario
 from antenna_drake.config.validation import ConfigError, range_text
 
 _rp = dataclasses.replace
@@ -237,8 +238,6 @@ def apply_parameters(scenario, values: Mapping[str, float]):
     :class:`ParameterError` or :class:`~antenna_drake.config.scenario.ScenarioError`
     naming the field.
     """
-    from antenna_drake.config.scenario import validate_scenario
-
     vals = {}
     for name, v in values.items():
         p = require_parameter(name)

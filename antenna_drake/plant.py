@@ -12,7 +12,7 @@ Two leg models:
   freedom (6 platform, 6 x (2 universal + 1 prismatic)); each leg's
   prismatic joint ``leg_i`` carries the axial spring, resting at the home
   length, and the actuator force (with ``leg_springs=False``: an ideal force
-  source on a rigid leg, the first round's closed loop);
+  source on a rigid leg, the idealised closed loop);
 * series-elastic legs (``series_elastic=True``, the closed loop): 30 degrees
   of freedom; per leg the actuated joint ``actuator_i`` moves the ball-screw
   nut (rotor inertia reflected to it, viscous screw friction as damping), the
@@ -36,6 +36,7 @@ platform joint's q = [roll, pitch, yaw, x, y, z] and v = [w_WP_W, v_WC_W];
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
@@ -56,7 +57,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from antenna_drake import kinematics as kin
 from antenna_drake import sdf_model
-from antenna_drake.scenario import Scenario, ScenarioError, inertia_matrix
+from antenna_drake.config.scenario import Scenario, ScenarioError, inertia_matrix
+from antenna_drake.rotations import angular_velocity_matrix, rpy_to_rotation_one
 
 
 def configure_parser(parser: Parser) -> Parser:
@@ -106,6 +108,14 @@ class AntennaPlant:
         self.universal_v_index = np.array([[j.velocity_start(), j.velocity_start() + 1] for j in self.universal_joints])
         #: v indices where the actuator forces act (actuator_i, or leg_i with locked actuators).
         self.actuated_v_index = self.actuator_v_index if self.series_elastic else self.leg_v_index
+        self._nq = nq = self.plant.num_positions()
+        if self.series_elastic:  # the per-sample spring path (spring_deflection_floats)
+            self._float_index = ([int(i) for i in self.platform_q_index], [nq + int(i) for i in self.platform_v_index])
+            self._float_legs = tuple(zip(map(tuple, np.asarray(self.geometry.p_PB, float).tolist()),
+                                         map(tuple, np.asarray(self.geometry.p_WA, float).tolist()),
+                                         np.asarray(self.home_lengths_m, float).tolist(),
+                                         [int(i) for i in self.actuator_q_index],
+                                         [nq + int(i) for i in self.actuator_v_index]))
 
     @property
     def actuation_matrix(self) -> np.ndarray:
@@ -127,6 +137,69 @@ class AntennaPlant:
         if not self.series_elastic:
             return self.leg_lengths_from_q(q)
         return self.home_lengths_m + q[..., self.actuator_q_index]
+
+    def spring_deflections_from_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(extension (..., 6) m, its rate (..., 6) m/s) of each series-elastic leg spring, from plant states x.
+
+        The spring joins the nut to B_i, so its extension is the leg length |p_WB - p_WA| (from the platform
+        pose) minus the home length and the nut's travel, and its rate ``s . v_B - v_nut``; ``q(leg_i)``
+        differs from it by the bushing's axial deflection. Vectorised over samples.
+        """
+        x = np.asarray(x, float)
+        nq = self.plant.num_positions()
+        q, v = x[..., :nq], x[..., nq:]
+        X = q[..., self.platform_q_index]
+        V = v[..., self.platform_v_index]
+        g = self.geometry
+        R = kin.rpy_to_rotation(X[..., 3:])
+        r = np.einsum("...ij,kj->...ki", R, g.p_PB)  # (..., 6, 3) p_CB in world
+        d = X[..., None, :3] + r - g.p_WA
+        l = np.linalg.norm(d, axis=-1)
+        s = d / l[..., None]
+        v_B = V[..., None, :3] + np.cross(V[..., None, 3:], r)
+        rate = np.einsum("...ki,...ki->...k", s, v_B) - v[..., self.actuator_v_index]
+        return l - self.home_lengths_m - q[..., self.actuator_q_index], rate
+
+    def spring_deflection_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`spring_deflections_from_state` for one state x (nq + nv numbers), in float arithmetic."""
+        d, rate = self.spring_deflection_floats(x.tolist() if isinstance(x, np.ndarray) else list(x))
+        return np.array(d), np.array(rate)
+
+    def spring_deflection_floats(self, x: list) -> tuple[list, list]:
+        """(extensions, rates) of the six springs as float lists, for one state given as a list (per-sample path)."""
+        iq, iv = self._float_index
+        px, py, pz, ro, pi, ya = (x[i] for i in iq[:6])
+        vx, vy, vz, wx, wy, wz = (x[i] for i in iv[:6])
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rpy_to_rotation_one(ro, pi, ya)
+        ext, rate = [], []
+        for (bx, by, bz), (ax, ay, az), home, ia, ja in self._float_legs:
+            rx = r00 * bx + r01 * by + r02 * bz
+            ry = r10 * bx + r11 * by + r12 * bz
+            rz = r20 * bx + r21 * by + r22 * bz
+            dx, dy, dz = px + rx - ax, py + ry - ay, pz + rz - az
+            l = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ext.append(l - home - x[ia])
+            rate.append(((vx + wy * rz - wz * ry) * dx + (vy + wz * rx - wx * rz) * dy
+                         + (vz + wx * ry - wy * rx) * dz) / l - x[ja])
+        return ext, rate
+
+    def spring_deflection_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(C_q, C_v), each (6, nq + nv): the spring extensions ``~ C_q dx`` and their rates ``~ C_v dx`` about a
+        state at rest (v = 0), from the leg Jacobian (``ldot = J V``) and its pose form ``dl/dX``."""
+        x = np.asarray(x, float)
+        nq = self._nq
+        X = x[self.platform_q_index]
+        J = kin.jacobian(self.geometry, X)
+        E = angular_velocity_matrix(X[3:])
+        A = J.copy()
+        A[:, 3:] = J[:, 3:] @ E
+        n = x.size
+        Cq, Cv = np.zeros((6, n)), np.zeros((6, n))
+        Cq[:, self.platform_q_index] = A
+        Cq[np.arange(6), self.actuator_q_index] -= 1.0
+        Cv[:, nq + self.platform_v_index] = J
+        Cv[np.arange(6), nq + self.actuator_v_index] -= 1.0
+        return Cq, Cv
 
     # -- state from the project's coordinates -----------------------------
     def assembled_positions(self, X: np.ndarray, spring_deflection_m: np.ndarray | None = None) -> np.ndarray:

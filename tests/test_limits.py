@@ -7,7 +7,7 @@ import pytest
 
 from antenna_drake import kinematics as kin
 from antenna_drake import motion
-from antenna_drake.scenario import load_scenario
+from antenna_drake.config.scenario import load_scenario
 
 
 def test_forces_counts_the_samples_beyond_the_force_limit(tmp_path, capsys):
@@ -31,6 +31,10 @@ def test_forces_counts_the_samples_beyond_the_force_limit(tmp_path, capsys):
     assert main(["forces", "--scenario", "paper_10t", "--motion", "roll", "--samples", "401", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["within_limits"] is True and d["samples_beyond_limits"] == 0
+    # the 10 t roll swing pulls on some legs (weight and inertia of a load 0.5 m above C), flagged as tension
+    r = motion.force_study(s, motion.SwingProfile("roll", 20.0), num_samples=401)
+    pulls = [i + 1 for i in range(6) if r.tau_n[:, i].min() < 0.0]
+    assert pulls and d["tension_legs"] == pulls and len(pulls) < 6
 
 
 def test_sweep_marks_each_sample_beyond_a_limit():
@@ -72,3 +76,15 @@ def test_a_metric_declaring_a_bad_limit_is_refused():
 
     with pytest.raises(SweepSpecError, match="numeric scenario field"):
         register_metric("bad_limit", Bad)
+
+
+def test_sweep_force_limit_is_the_drives_peak_force():
+    """With a torque-speed drive whose peak torque gives less than legs.force_limit_n, the sweep judges the static
+    force against n T_pk."""
+    from antenna_drake.sweep import evaluate_samples
+
+    s = load_scenario("paper_10t", ["actuator.drive_envelope=torque_speed", "actuator.motor_peak_torque_n_m=62"])
+    peak = 62.0 * s.actuator.transmission_rad_per_m  # 19.5 kN, the static force alone is 19 kN
+    c = evaluate_samples(s, ["roll_deg"], [[-10.0], [0.0], [10.0]], metrics=["static_forces"])
+    np.testing.assert_array_equal(c["within_limits"], (c["static_force_max_abs_n"] <= peak).astype(float))
+    assert 0 < np.sum(c["within_limits"] == 0.0) < 3

@@ -10,13 +10,13 @@ from pydrake.systems.analysis import SimulatorConfig
 
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.scenario import apply_overrides, load_scenario
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.control import stepping as st
 from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
 from antenna_drake.control.simulate import simulate_closed_loop
 from antenna_drake.control.trajectory import get_maneuver
 from antenna_drake.loop_analysis import linear_model as lm
-from antenna_drake.scenario import apply_overrides, load_scenario
 
 SCENARIOS = ["paper_k1", "paper_k2", "paper_calibrated", "paper_10t"]
 
@@ -157,3 +157,66 @@ def test_reference_mode_tracks_like_the_implicit_third_order_scheme():
     assert peak > 1e-4  # the move has started: the comparison is not of noise
     assert np.max(np.abs(a - b)) < 0.05 * peak
     assert math.isclose(np.max(np.abs(a)), peak, rel_tol=0.02)
+
+
+def test_no_python_runs_inside_a_derivative_evaluation():
+    """The closed loop's continuous dynamics (plant, drives, friction) are all C++: evaluating the diagram's
+    derivatives calls no Python function of the project, whatever the state (controller, sensors, wind and
+    health are sampled systems, evaluated once per their period)."""
+    import sys
+
+    from antenna_drake.control.wind import WindConfig
+
+    s = load_scenario("paper_calibrated")
+    ps, _ = with_closed_loop_bushing(s)
+    ps, _ = with_structural_damping(ps, 0.02)
+    cl = build_closed_loop(ps, get_maneuver("paper"), wind=WindConfig(mean_speed_m_s=10.0), health=HealthLimits())
+    ctx = cl.diagram.CreateDefaultContext()
+    cl.initialize(ctx)
+    x0 = ctx.get_continuous_state_vector().CopyToVector()
+    der = cl.diagram.AllocateTimeDerivatives()
+    calls = []
+
+    def profile(frame, event, arg):
+        if event == "call" and "antenna_drake" in frame.f_code.co_filename:
+            calls.append(frame.f_code.co_name)
+
+    rng = np.random.default_rng(5)
+    sys.setprofile(profile)
+    try:
+        for _ in range(20):
+            ctx.SetContinuousState(x0 + 1e-7 * rng.standard_normal(x0.size))
+            cl.diagram.CalcTimeDerivatives(ctx, der)
+    finally:
+        sys.setprofile(None)
+    assert calls == []
+    # and a short run updates each sampled system once per its period, not per integrator step
+    counts = {}
+    import antenna_drake.control.controllers.base as base
+
+    orig = base.SampledController._do_update
+
+    def counted(self, *a, **k):
+        counts["controller"] = counts.get("controller", 0) + 1
+        return orig(self, *a, **k)
+
+    base.SampledController._do_update = counted
+    try:
+        r = simulate_closed_loop(s, "paper", SimulationConfig(duration_s=0.02))
+    finally:
+        base.SampledController._do_update = orig
+    steps = r.integrator_statistics["num_derivative_evaluations"]
+    assert steps >= 2 * 20 and counts["controller"] <= 21 + 1
+
+
+def test_cli_refuses_the_light_drive_with_exit_2_and_the_reason(tmp_path, capsys):
+    """``--set actuator.rotor_inertia_kg_m2=1e-6 --set actuator.screw_lead_m=1``: exit 2, one line naming the mass
+    at the nut and its allowed range; no output folder left behind."""
+    from antenna_drake.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.002", "--set", "actuator.rotor_inertia_kg_m2=1e-6",
+                 "--set", "actuator.screw_lead_m=1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "mass at the nut, 3.95e-05 kg" in err and "allowed range >= " in err and "simulator_config" in err
+    assert not out.exists()

@@ -7,7 +7,13 @@ import dataclasses
 import math
 import sys
 
-from antenna_drake.io import to_json
+from antenna_drake.calibration import CalibrationError
+from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
+from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.validation import ConfigError
+from antenna_drake.io import OutputExistsError, OutputWriteError, to_json
+from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
 
 
 class UsageError(ValueError):
@@ -16,10 +22,6 @@ class UsageError(ValueError):
 
 def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
-    from antenna_drake.calibration import CalibrationError
-    from antenna_drake.config.validation import ConfigError
-    from antenna_drake.io import OutputExistsError, OutputWriteError
-    from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
 
     # OutputWriteError: --out could not be written after all (a full disk); like write_output_file's UsageError.
     return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError)
@@ -117,8 +119,6 @@ def check_scenario_overrides(overrides) -> None:
 
 def load_scenario_arg(args):
     """The scenario of ``--scenario`` with the ``--set`` overrides applied (validated, plausible)."""
-    from antenna_drake.config.plausibility import check_scenario
-    from antenna_drake.scenario import load_scenario
 
     overrides = getattr(args, "overrides", ())
     check_scenario_overrides(overrides)
@@ -130,9 +130,28 @@ def load_scenario_arg(args):
 def controller_config_for(name: str | None, scenario):
     """The controller a loop analysis uses: the scenario's controller section when --controller is left out or
     names that controller (its settings kept, as simulate does), else ``name``'s defaults (cascade without either)."""
-    from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
-
     own = getattr(scenario, "controller", None)
     if own is not None and (name is None or controller_name_of(own) == name):
         return own
     return default_controller_config(name or DEFAULT_CONTROLLER)
+
+
+def empty_platform_note(command: str, scenario) -> str | None:
+    """The line a closed-loop command adds to its output when the platform is empty (the scenario has no payload),
+    or None when it carries one. The closed-loop commands default to ``paper_k1``, the paper's mechanism without
+    the antenna; ``paper_calibrated`` carries the fitted modal payload, ``paper_10t`` the 10 t load."""
+    if float(scenario.payload.mass_kg) > 0:
+        return None
+    return (f"NOTE: scenario {scenario.name} carries no payload: the platform is empty. --scenario paper_calibrated "
+            f"(the fitted modal payload) or paper_10t (10 t) carry one.")
+
+
+def with_empty_platform_note(result: CommandResult, command: str, scenario) -> CommandResult:
+    """``result`` with :func:`empty_platform_note` as the last line of its text and ``payload_kg`` /
+    ``empty_platform`` in its data."""
+    note = empty_platform_note(command, scenario)
+    result.data.setdefault("payload_kg", float(scenario.payload.mass_kg))
+    result.data["empty_platform"] = note is not None
+    if note is not None:
+        result.text = result.text.rstrip("\n") + "\n" + note
+    return result

@@ -15,7 +15,27 @@ import json
 import sys
 from pathlib import Path
 
-from antenna_drake.cli.common import CommandResult, UsageError, add_json_argument, add_scenario_argument, finite_float
+import numpy as np
+
+from antenna_drake.cli.common import (
+    CommandResult,
+    UsageError,
+    add_json_argument,
+    add_scenario_argument,
+    finite_float,
+    load_scenario_arg,
+)
+from antenna_drake.cli.pointing_args import add_frequency_argument
+from antenna_drake.config.antenna import pointing_requirement
+from antenna_drake.config.run import SimulationConfig
+from antenna_drake.config.wind import WindConfig
+from antenna_drake.io import check_output_dir, staged_output_dir
+from antenna_drake.metadata import run_metadata
+from antenna_drake.orbits.passes import NEXT_PASS_SEARCH_S, find_passes, next_pass
+from antenna_drake.orbits.tle import TleError, check_epoch_age, load_tle_file
+from antenna_drake.orbits.topocentric import Site, parse_utc
+from antenna_drake.orbits.tracking import TrackSetup, fly, pass_track, path_of
+from antenna_drake.progress import SimulatedTimeProgress, progress_enabled
 
 NAME = "track"
 HELP = ("follow a satellite from a TLE over a site: passes, the part inside the workspace flown closed loop "
@@ -38,11 +58,7 @@ def add_arguments(parser):
                         metavar="D", help="tilt of the base from the local vertical, deg, [0, 90) (default 0)")
     parser.add_argument("--base-tilt-azimuth-deg", type=finite_float("--base-tilt-azimuth-deg", -360.0, 360.0),
                         default=0.0, metavar="A", help="azimuth the base is tilted towards, deg from north through east")
-    parser.add_argument("--frequency-ghz", type=finite_float("--frequency-ghz", 0.0, 1000.0, lo_open=True), default=None,
-                        metavar="F", help="link frequency, GHz, (0, 1000]: the requirement is 0.1 of the 70 lambda/D "
-                                          "beamwidth (without it the paper's 0.05 deg)")
-    parser.add_argument("--dish-diameter-m", type=finite_float("--dish-diameter-m", 0.0, 100.0, lo_open=True),
-                        default=1.8, metavar="D", help="reflector diameter for the beamwidth, m (default 1.8)")
+    add_frequency_argument(parser)
     parser.add_argument("--wind-speed-m-s", type=finite_float("--wind-speed-m-s", 0.0, 60.0), default=10.0,
                         metavar="V", help="mean wind speed, m/s, [0, 60] (default 10, with seeded gusts)")
     parser.add_argument("--model", choices=["full", "linear"], default="full",
@@ -56,8 +72,6 @@ def add_arguments(parser):
 
 
 def parse_site(text: str):
-    from antenna_drake.orbits.topocentric import Site
-
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 3:
         raise UsageError(f"--site '{text}' must be LAT,LON,HEIGHT_M (three numbers, e.g. 35.0,139.0,200)")
@@ -73,9 +87,6 @@ def parse_site(text: str):
 
 def _inputs(args):
     """Everything checked before any work: (tle, site, t0, epoch age, scenario, window)."""
-    from antenna_drake.cli.common import load_scenario_arg
-    from antenna_drake.orbits.tle import TleError, check_epoch_age, load_tle_file
-    from antenna_drake.orbits.topocentric import parse_utc
 
     site = parse_site(args.site)
     try:
@@ -92,21 +103,25 @@ def _inputs(args):
                          f"{age.age_days:.1f} days from --start, beyond the limit of {age.limit_days:g} days for a "
                          f"{tle.regime.replace('_', '-')} orbit; use a newer element set")
     scenario = load_scenario_arg(args)
-    return tle, site, t0, age, scenario
+    if not np.allclose(scenario.antenna.axis_P, [0.0, 0.0, 1.0]):
+        raise UsageError(f"antenna.boresight_axis = {list(scenario.antenna.axis_P)}: track points the platform z axis "
+                         "at the satellite; use the default boresight axis [0, 0, 1]")
+    try:
+        requirement = pointing_requirement(scenario.antenna, args.frequency_ghz)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    return tle, site, t0, age, scenario, requirement
 
 
 def run(args) -> CommandResult:
-    from antenna_drake.io import check_output_dir
-
     check_output_dir(args.out, args.force)
-    tle, site, t0, age, scenario = _inputs(args)
+    tle, site, t0, age, scenario, requirement = _inputs(args)
     warnings = []
     if age.status == "old":
         warnings.append(f"the element set of {tle.name} is {age.age_days:.1f} days from --start (more than "
                         f"{age.warn_days:g} days): SGP4's position error grows with the age")
     for w in warnings:
         print(f"antenna-drake track: warning: {w}", file=sys.stderr, flush=True)
-    from antenna_drake.orbits.passes import NEXT_PASS_SEARCH_S, find_passes, next_pass
 
     if args.duration_s is not None:
         passes = find_passes(tle, site, t0, args.duration_s)
@@ -116,40 +131,31 @@ def run(args) -> CommandResult:
             raise UsageError(f"{tle.name} stays above the horizon for the whole {NEXT_PASS_SEARCH_S / 86400:g}-day "
                              "search after --start: give --duration-s")
         passes = [] if p is None else [p]
-    from antenna_drake.orbits.tracking import TrackSetup, fly, pass_track, path_of
 
     setup = TrackSetup(args.base_tilt_deg, args.base_tilt_azimuth_deg, model=args.model, max_flown_s=args.max_flown_s)
     geometry = scenario.geometry()
     tracks = [pass_track(tle, site, p, geometry, setup) for p in passes]
-    from antenna_drake.config.run import SimulationConfig
-    from antenna_drake.config.wind import WindConfig
-
     config = SimulationConfig(wind=WindConfig(mean_speed_m_s=args.wind_speed_m_s))
     for k, tr in enumerate(tracks):
         if tr.interval is not None:
             path = path_of(tr, setup, f"{tle.name} pass {k + 1}")
             config.duration_s = path.move_duration_s
-            tr.flown = fly(scenario, path, config, args.model)
-    data = _summary(args, tle, site, t0, age, tracks, warnings)
-    from antenna_drake.io import staged_output_dir
-
+            bar = SimulatedTimeProgress(path.move_duration_s, f"track: pass {k + 1}", enabled=progress_enabled(args))
+            tr.flown = fly(scenario, path, config, args.model, progress=bar.update_time if bar.enabled else None)
+            if bar.enabled:
+                bar.close()
+    data = _summary(args, tle, site, t0, age, tracks, warnings, requirement)
     out = Path(args.out).absolute()
     data["output_dir"] = str(out)
     with staged_output_dir(Path(args.out), args.force, command="track") as stage:
-        _write(stage.path, data, tracks, out)
+        _write(stage.path, data, tracks, out, scenario)
     return CommandResult(data, _text(data), 0)
 
 
-def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
-    import numpy as np
-
-    from antenna_drake.pointing import PAPER_POINTING_REQUIREMENT_DEG, half_power_beamwidth_deg
-
-    if args.frequency_ghz is not None:
-        bw = half_power_beamwidth_deg(args.frequency_ghz * 1e9, args.dish_diameter_m)
-        req, basis = 0.1 * bw, "0.1 of the 70 lambda/D half-power beamwidth"
-    else:
-        bw, req, basis = None, PAPER_POINTING_REQUIREMENT_DEG, "the paper's 0.05 deg (no --frequency-ghz)"
+def _summary(args, tle, site, t0, age, tracks, warnings, requirement) -> dict:
+    bw, req = requirement["beamwidth_deg"], requirement["pointing_requirement_deg"]
+    basis = (f"{requirement['beamwidth_fraction']:g} of the half-power beamwidth ({requirement['beamwidth_formula']}, "
+             f"D = {requirement['dish_diameter_m']:g} m)" if bw is not None else "the paper's 0.05 deg (no frequency given)")
     flown = [tr.flown for tr in tracks if tr.flown is not None]
     peak = max((float(np.max(np.abs(tr.attitude.pedestal_azimuth_rate_deg_s))) for tr in tracks), default=None)
     err = max((f["max_boresight_error_deg"] for f in flown), default=None)
@@ -163,7 +169,8 @@ def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
         "model": args.model, "wind_speed_m_s": args.wind_speed_m_s,
         "passes": [tr.record() for tr in tracks],
         "any_pass_trackable": bool(flown),
-        "frequency_ghz": args.frequency_ghz, "beamwidth_deg": bw, "pointing_requirement_deg": req,
+        "frequency_ghz": requirement["frequency_ghz"], "dish_diameter_m": requirement["dish_diameter_m"],
+        "beamwidth_deg": bw, "pointing_requirement_deg": req, "requirement_source": requirement["requirement_source"],
         "pointing_requirement_basis": basis,
         "max_boresight_error_deg": err,
         "max_leg_speed_m_s": max((f["max_leg_speed_m_s"] for f in flown), default=None),
@@ -178,10 +185,16 @@ def _summary(args, tle, site, t0, age, tracks, warnings) -> dict:
     return data
 
 
-def _write(folder: Path, data: dict, tracks, out: Path) -> None:
-    import numpy as np
-
+def _write(folder: Path, data: dict, tracks, out: Path, scenario) -> None:
     files = {"summary": "track.json"}
+    first = next((tr for tr in tracks if tr.flown is not None), None)
+    if first is not None:  # the first flown pass as a run folder: antenna-drake size --run-dir reads it
+        np.savez(folder / "closed_loop.npz", **first.flown["logs"], complete=np.bool_(True))
+        meta = run_metadata(scenario, extra={"command": "track", "model": data["model"],
+                                             "flown_pass": tracks.index(first) + 1})
+        (folder / "metadata.json").write_text(json.dumps(_jsonable(meta), indent=2) + "\n")
+        (folder / "summary.json").write_text(json.dumps({"complete": True, "command": "track"}) + "\n")
+        files.update({"npz": "closed_loop.npz", "metadata": "metadata.json"})
     for k, tr in enumerate(tracks, 1):
         a = tr.attitude
         cols = np.column_stack([tr.t_s, a.pedestal_azimuth_deg, a.pedestal_elevation_deg,
@@ -205,15 +218,11 @@ def _write(folder: Path, data: dict, tracks, out: Path) -> None:
 
 def _row_max(a):
     """Largest |value| of each row; NaN where the row is all NaN (outside the tracked part)."""
-    import numpy as np
-
     a = np.abs(np.asarray(a, float))
     return np.where(np.all(np.isnan(a), axis=1), np.nan, np.max(np.where(np.isnan(a), -np.inf, a), axis=1))
 
 
 def _jsonable(x):
-    import numpy as np
-
     if isinstance(x, dict):
         return {k: _jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

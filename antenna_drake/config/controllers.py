@@ -48,7 +48,7 @@ class WorkspaceControllerConfig:
     """The paper's workspace inverse-dynamics law (Fig. 11), or the same gains as a leg PD law.
 
     ``e'' + K_d e' + K_p e = 0`` with both error dynamics at 25 Hz,
-    critically damped, by default (the first round's law, kept as the
+    critically damped, by default (the idealised law, kept as the
     reference and to show what it does on a compliant plant).
     """
 
@@ -123,7 +123,8 @@ class CascadeControllerConfig:
     # Motor servo stiffness as a multiple of the leg stiffness, K_p = ratio * k, 1. The reflected
     # motor mass anchors the legs at the structural frequencies, so a soft servo keeps its crossover
     # below the structure. The defaults of the servo and the IFF are chosen for the margins of all six
-    # drives at once over the workspace (docs/loop_margins.md; antenna-drake loop --workspace-grid).
+    # drives at once over the workspace (docs/loop_margins.md; antenna-drake loop --workspace-grid, and
+    # --set controller.KEY=... gives the margins of each choice).
     servo_stiffness_ratio: float = 0.3
     # Damping ratio of the reflected mass on K_p + k: K_v = 2 zeta sqrt((K_p + k) m_a) - b, 1
     # (0: 0.9 where the IFF acts, 0.7 where it does not).

@@ -16,8 +16,13 @@ the nodes. With ``chi = xi - xi_0(p_k)`` the deviation from the moving operating
 ``r`` the reference the controller reads (desired pose, twist, acceleration; ``r_0 = [X(p), 0, 0]``), ``w``
 the wind wrench of the run's wind model on the desired path (the same seeded gusts as the simulation),
 ``n`` the sensors' errors (noise and quantisation as white noise of the same standard deviation, seeded;
-a different realisation from the simulation's), ``c`` what the controller's update leaves of its rest state
-in one period (zero for an exact fixed point). The run starts from the simulation's initial state (at rest
+a different realisation from the simulation's). The reference does not enter through a linearization:
+the controller's own update is evaluated at the operating point with the run's reference (its
+feed-forward is far from linear: it compensates Coulomb friction with ``F_c sat(v / v_s)``). The actuators'
+smoothed Coulomb friction ``-F_c sat(v / v_s)`` is split by the commanded nut speed ``v_ref``: a leg
+faster than ``v_s`` slides (``-F_c sgn(v_ref)``, a known input), a slower one sits on the ramp (the damper
+``-F_c / v_s`` on its nut speed, a state feedback applied in the recursion); both act at the nuts, as in
+the simulation. The run starts from the simulation's initial state (at rest
 at the path's first pose, the controller initialised with the reference at t = 0).
 
 Left out (the nonlinear terms)
@@ -25,8 +30,9 @@ Left out (the nonlinear terms)
 * velocity products: Coriolis and centrifugal forces, the rate of change of the leg directions
   (quadratic in the slew rate);
 * the variation of the loop between nodes beyond the linear interpolation of its matrices;
-* Coulomb friction of the actuators (in the simulation it holds the legs in their stiction band at start),
-  force saturation, the speed limit, the health checks;
+* friction where the actual nut speed is on the other side of ``v_s`` than the commanded one (at the
+  start from rest while the reference already moves), the LuGre model's bristle dynamics (the smoothed
+  law is used for both models), force saturation, the speed limit, the health checks;
 * the wind's dependence on the actual (rather than the desired) attitude; quantisation as a deterministic
   staircase.
 
@@ -44,16 +50,33 @@ from typing import Any
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.config.maneuver import Maneuver
+from antenna_drake.control.diagram import (
+    SENSOR_PORTS,
+    build_closed_loop,
+    with_closed_loop_bushing,
+    with_structural_damping,
+)
+from antenna_drake.control.trajectory import evaluate_maneuver, quintic_profile
+from antenna_drake.control.wind import wind_wrench
+from antenna_drake.loop_analysis.loop import DiscreteLoop, _plant_linearization, _zoh
+from antenna_drake.loop_analysis.loop_response import noise_input_matrix, sensor_error_std
+from antenna_drake.pointing import boresight_errors_rad
+from antenna_drake.rotations import rpy_to_rotation
 
 #: Default largest attitude change between two nodes, deg.
 NODE_SPACING_DEG = 2.0
 #: Fewest node intervals along a path that moves (a cubic spline of the operating point needs four nodes).
 MIN_NODE_INTERVALS = 3
+#: Largest change of the interpolation weight between two nodes over which one loop matrix is held.
+LAMBDA_HOLD = 0.01
 #: Steps per chunk of the recursion (inputs built per chunk).
 CHUNK_STEPS = 20_000
 #: What the linear mode leaves out (reported with its results).
 LEFT_OUT = ("Coriolis and centrifugal terms (quadratic in the rates)", "loop variation between nodes beyond "
-            "linear interpolation", "Coulomb friction", "force saturation and the speed limit", "health checks",
+            "linear interpolation", "friction where the actual nut speed is on the other side of v_s than the "
+            "commanded one",
+            "force saturation and the speed limit", "health checks",
             "wind on the actual rather than the desired attitude", "quantisation other than as white noise")
 
 
@@ -74,7 +97,6 @@ def path_parameter(maneuver, t_s: np.ndarray) -> np.ndarray:
     t = np.asarray(t_s, float)
     if _is_path(maneuver):
         return np.clip(t, 0.0, maneuver.move_duration_s)
-    from antenna_drake.control.trajectory import quintic_profile
 
     return quintic_profile(t, maneuver.move_duration_s)[0]
 
@@ -120,15 +142,12 @@ class LinearPathModel:
 
     def __init__(self, scenario, maneuver, config, *, node_spacing_deg: float = NODE_SPACING_DEG,
                  controller_scenario=None):
-        from antenna_drake.control.diagram import build_closed_loop, with_closed_loop_bushing, with_structural_damping
-        from antenna_drake.loop_analysis.loop_response import noise_input_matrix
 
         self.maneuver = maneuver
         self.home_pose = np.asarray(scenario.home_pose, float)
         self.nodes = path_nodes(maneuver, self.home_pose, node_spacing_deg)
         plant_scenario, k_b = with_closed_loop_bushing(scenario, config.bushing_stiffness_n_per_m)
         plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio)
-        from antenna_drake.config.maneuver import Maneuver
 
         # the loop's systems at rest (a 1 ms hold: the controller tabulates no long reference)
         rest = Maneuver("operating_point", "the loop at rest, linearized at each node", 1e-3)
@@ -140,6 +159,7 @@ class LinearPathModel:
             cl.controller._table = None
         self.closed_loop = cl
         ctx = cl.diagram.CreateDefaultContext()
+        self._loops, self._nut_inputs = [], []
         nodes = []
         for i, X in enumerate(self.nodes.poses):
             nodes.append(self._node(cl, ctx, X, start=(i == 0)))
@@ -148,7 +168,8 @@ class LinearPathModel:
         self.n_p, self.n_z, self.n_c = loop0.sizes
         self.A = np.stack([nd.A for nd in nodes])
         self.B_w = np.stack([nd.B_w for nd in nodes])
-        self.Gu = np.stack([lp.Gu for lp in self._loops])[:, :, :]
+        self.Gu = np.stack([lp.Gu for lp in self._loops])
+        self.G_nut = np.stack(self._nut_inputs)  # (M, n_p, 6): a force at the nuts, held over a period
         self.xi0 = np.stack([nd.xi0 for nd in nodes])
         self.chi_start = np.zeros(self.A.shape[1])
         ic = slice(self.n_p + self.n_z, None)
@@ -164,10 +185,9 @@ class LinearPathModel:
                       "nodes": int(self.nodes.p.size), "states": int(self.A.shape[1])}
 
     _loops: list
+    _nut_inputs: list
 
     def _node(self, cl, ctx, X, start: bool) -> _Node:
-        from antenna_drake.control.diagram import SENSOR_PORTS
-        from antenna_drake.loop_analysis.loop import DiscreteLoop, _plant_linearization, _zoh
 
         cl.initialize(ctx, X)
         ctrl = cl.controller
@@ -179,13 +199,17 @@ class LinearPathModel:
         A_c, Bc, _ = ctrl.linearize(xc0, u_rest)
         Ap, Bu, Bw, Cy, Cp = _plant_linearization(cl, ctx)
         T = float(ctrl.period_s)
-        Phi, G = _zoh(Ap, np.hstack([Bu, Bw]), T)
+        # a force applied directly at the nuts (the drives' output, as friction is): where the drive state enters
+        n_d = kin.NUM_LEGS
+        B_nut = np.zeros((Ap.shape[0], n_d))
+        B_nut[:-n_d] = 1e-3 * Ap[:-n_d, -n_d:]
+        Phi, G = _zoh(Ap, np.hstack([Bu, Bw, B_nut]), T)
+        self._nut_inputs.append(G[:, 12:])
+        G = G[:, :12]
         L = int(cl.sensors.config.encoders.latency_samples)
         zeros = np.zeros((xc0.size, 6))
         By = np.hstack([Bc.get("encoder_leg_lengths", zeros), Bc.get("load_cell_forces", zeros)])
         loop = DiscreteLoop(T, Phi, G[:, :6], G[:, 6:], Cy, Cp, A_c, By, L, np.asarray(X, float))
-        if start:
-            self._loops = []
         self._loops.append(loop)
         A, B_w, _, _, _ = loop.matrices()
         n_p, n_z, n_c = loop.sizes
@@ -225,19 +249,23 @@ def _interp_apply(M: np.ndarray, dM: np.ndarray, seg: np.ndarray, lam: np.ndarra
     return out
 
 
-#: Longest run (in control periods) whose reference response is evaluated at every period; longer runs
-#: (slow paths such as passes) evaluate it every :data:`REFERENCE_STRIDE` periods and interpolate linearly
-#: its difference from the operating point's controller state.
+#: The reference response (one Python controller update) is evaluated every period for a rest-to-rest
+#: maneuver of up to REFERENCE_EVERY_STEP_MAX periods (its friction feed-forward switches within
+#: milliseconds at the start), every REFERENCE_STRIDE_PATH periods along a sampled path (a pass: smooth
+#: over 10 ms), and every REFERENCE_STRIDE periods beyond REFERENCE_EVERY_STEP_MAX (long runs), its
+#: difference from the operating point's controller state interpolated linearly in between.
 REFERENCE_EVERY_STEP_MAX = 20_000
-REFERENCE_STRIDE = 50
+REFERENCE_STRIDE_PATH = 10
+REFERENCE_STRIDE = 100
 
 
 def _reference_response(m, maneuver, t: np.ndarray, xi0_spline):
     """(times, G - xc0): the controller's next state at the operating point with the run's reference, less
     the operating point's controller state (smooth along the path, so it interpolates well)."""
-    from antenna_drake.control.trajectory import evaluate_maneuver
-
-    stride = 1 if t.size <= REFERENCE_EVERY_STEP_MAX else REFERENCE_STRIDE
+    if t.size > REFERENCE_EVERY_STEP_MAX:
+        stride = REFERENCE_STRIDE
+    else:
+        stride = REFERENCE_STRIDE_PATH if _is_path(maneuver) else 1
     ts = t[::stride]
     if ts[-1] != t[-1]:
         ts = np.r_[ts, t[-1]]
@@ -274,9 +302,6 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     """
     from scipy.interpolate import CubicSpline
 
-    from antenna_drake.control.trajectory import evaluate_maneuver
-    from antenna_drake.control.wind import wind_wrench
-    from antenna_drake.loop_analysis.loop_response import sensor_error_std
 
     wall0 = time.perf_counter()
     if (config.leg_model or scenario.leg_model) != "series_elastic":
@@ -291,8 +316,7 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     nodes_p = m.nodes.p
     last = nodes_p.size - 1
     nxt = np.minimum(np.arange(last + 1) + 1, last)
-    dA, dBw = m.A[nxt] - m.A, m.B_w[nxt] - m.B_w
-    AA = np.concatenate([m.A, dA], axis=1)  # (M, 2n, n): one product per step gives both
+    dA = m.A[nxt] - m.A
     xi0_spline = CubicSpline(nodes_p, m.xi0, axis=0) if nodes_p.size > 1 else None
     n = m.A.shape[1]
     noise_std = sensor_error_std(config.sensors)
@@ -300,8 +324,19 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     logs = {k: np.empty((N, 6)) for k in ("desired_pose", "platform_pose", "actuator_forces_n",
                                            "commanded_forces_n", "actuator_speed_m_s")}
     ic = slice(m.n_p + m.n_z, n)
-    dGu = m.Gu[nxt] - m.Gu
+    # (M, n, 18): the inputs' matrices side by side (drive commands and nut forces act on the plant rows)
+    B_in = np.zeros((m.A.shape[0], n, 18))
+    B_in[:, :m.n_p, :6] = m.Gu
+    B_in[:, :, 6:12] = m.B_w
+    B_in[:, :m.n_p, 12:] = m.G_nut
+    dB_in = B_in[nxt] - B_in
+    i_speed, n_p = m.i_speed, m.n_p
+    geometry = scenario.geometry()
+    fc = float(scenario.actuator.coulomb_friction_n) if config.coulomb_friction else 0.0
+    vs = float(scenario.actuator.coulomb_smoothing_speed_m_s)
+    w_ref = time.perf_counter()
     t_ref, G_ref = _reference_response(m, maneuver, t, xi0_spline)
+    reference_s = time.perf_counter() - w_ref
     x = m.chi_start.copy()
     for a in range(0, N, CHUNK_STEPS):
         b = min(a + CHUNK_STEPS, N)
@@ -316,20 +351,42 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
         # the controller's exact answer to the reference at the operating point (its nonlinear feed-forward)
         G = _interp_rows(t_ref, G_ref, tk) + xi0[:, ic]
         f[:, ic] = G - xi1[:, ic]
-        f[:, :m.n_p] += _interp_apply(m.Gu, dGu, seg, lam, G[:, :kin.NUM_LEGS] - 1e3 * xi0[:, m.i_drive])
+        # the inputs, in one product: drive commands' deviation, wind wrench, friction sliding at the nuts
+        u_in = np.zeros((b - a, 18))
+        u_in[:, :6] = G[:, :kin.NUM_LEGS] - 1e3 * xi0[:, m.i_drive]
         if config.wind is not None:
-            f += _interp_apply(m.B_w, dBw, seg, lam, wind_wrench(config.wind, Xd, tk))
+            u_in[:, 6:12] = wind_wrench(config.wind, Xd, tk)
+        band = np.zeros((b - a, kin.NUM_LEGS))
+        sliding = np.zeros((b - a, kin.NUM_LEGS))
+        if fc > 0:  # Coulomb friction: sliding at the commanded nut speed, a damper F_c / v_s inside +-v_s
+            v_ref = kin.leg_rates(geometry, Xd, Vd).length_rates
+            slow = np.abs(v_ref) < vs
+            sliding = np.where(slow, 0.0, -fc * np.sign(v_ref))
+            u_in[:, 12:] = sliding
+            band = np.where(slow, -fc / vs, 0.0)
+        f += _interp_apply(B_in, dB_in, seg, lam, u_in)
         if np.any(noise_std > 0):
             f += (rng.standard_normal((b - a, noise_std.size)) * noise_std) @ m.B_n.T
         chi = np.empty((b - a, n))
-        for k in range(b - a):  # the state recursion (sequential)
-            chi[k] = x
-            y = AA[seg[k]] @ x
-            x = y[:n] + lam[k] * y[n:] + f[k]
+        # Blocks of steps with one loop matrix: a new one where the segment or the friction pattern changes or
+        # the interpolation weight has moved by LAMBDA_HOLD (the matrix then differs from the exactly
+        # interpolated one by at most LAMBDA_HOLD of the difference between two neighbouring nodes).
+        key = np.c_[seg, np.floor(lam / LAMBDA_HOLD), band]
+        starts = np.r_[0, np.flatnonzero(np.any(key[1:] != key[:-1], axis=1)) + 1]
+        for k0, k1 in zip(starts, np.r_[starts[1:], b - a]):
+            j = seg[k0]
+            A_k = m.A[j] + lam[k0] * dA[j]
+            if band[k0].any():  # the friction damper of the legs slower than v_s, on their nut speed
+                A_k[:n_p, i_speed] += m.G_nut[j] * band[k0][None, :]
+            for k in range(k0, k1):  # the state recursion (sequential)
+                chi[k] = x
+                x = A_k @ x
+                x += f[k]
         absolute = xi0 + chi
         logs["desired_pose"][a:b] = Xd
         logs["platform_pose"][a:b] = absolute[:, m.i_pose]
-        logs["actuator_forces_n"][a:b] = 1e3 * absolute[:, m.i_drive]
+        # the force at the nuts, friction included (as the simulation logs it)
+        logs["actuator_forces_n"][a:b] = 1e3 * absolute[:, m.i_drive] + sliding + band * absolute[:, m.i_speed]
         logs["commanded_forces_n"][a:b] = absolute[:, m.i_command]
         logs["actuator_speed_m_s"][a:b] = absolute[:, m.i_speed]
         if progress is not None:
@@ -338,6 +395,7 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     wall = time.perf_counter() - wall0
     forces = logs["actuator_forces_n"]
     summary = {"simulated_time_s": float(duration), "wall_time_s": wall, "model_build_s": build_s,
+               "reference_s": reference_s, "stepping_s": wall - build_s - reference_s,
                "real_time_factor": float(duration / wall) if wall > 0 else math.inf,
                "max_actuator_force_n": float(np.max(np.abs(forces))),
                "max_actuator_speed_m_s": float(np.max(np.abs(logs["actuator_speed_m_s"]))),
@@ -351,8 +409,6 @@ def compare_with_full(full_logs: dict, linear_logs: dict, axis_P=(0.0, 0.0, 1.0)
 
     ``departure_fraction`` = max |e_linear - e_full| / max e_full (the validation's figure).
     """
-    from antenna_drake.pointing import boresight_errors_rad
-    from antenna_drake.rotations import rpy_to_rotation
 
     def err(lg):
         return np.degrees(boresight_errors_rad(rpy_to_rotation(lg["desired_pose"][:, 3:]),

@@ -14,7 +14,18 @@ from typing import Any
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.report import Section, Table
+from antenna_drake import motion
+from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
+from antenna_drake.config.scenario import load_scenario
+from antenna_drake.paper.calibration import calibrate_paper
+from antenna_drake.paper.control_study import study_control as run
+from antenna_drake.paper.forces import SHIPPED, run_setup
+from antenna_drake.paper.tables import table2_report, table3, table4
+from antenna_drake.paper.values import TABLE2_MAX_FORCE_N
+from antenna_drake.plots.forces import plot_figures_7_8
+from antenna_drake.plots.kinematics import plot_motion_forms, plot_workspace
+from antenna_drake.plots.modal import plot_frf, plot_mode_shapes
+from antenna_drake.report import Section, Table, percent_difference
 
 
 @dataclasses.dataclass
@@ -46,8 +57,6 @@ class ReproduceOptions:
 
 def study_kinematics(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.1 and Fig. 5: motion forms, leg lengths, workspace."""
-    from antenna_drake.plots.kinematics import plot_motion_forms, plot_workspace
-    from antenna_drake.scenario import load_scenario
 
     s = load_scenario("paper_k1")
     g = s.geometry()
@@ -96,11 +105,6 @@ def study_kinematics(opt: ReproduceOptions) -> Section:
 
 def study_forces(opt: ReproduceOptions) -> Section:
     """Paper Sec. 3.2, Table 2, Figs. 7-8: actuator forces along roll and pitch, under hypotheses H1-H4."""
-    from antenna_drake import motion
-    from antenna_drake.paper.forces import SHIPPED, run_setup
-    from antenna_drake.paper.tables import table2_report
-    from antenna_drake.plots.forces import plot_figures_7_8
-    from antenna_drake.scenario import load_scenario
 
     hyp = opt.hypotheses()
     numbering = hyp["numbering"].ours
@@ -123,7 +127,8 @@ def study_forces(opt: ReproduceOptions) -> Section:
             "centre, each motion is a one-way move to 20 deg, and the paper's legs are ours renumbered. Their 95 % "
             "bands are in 'Predictions with uncertainty'.")
     return Section("Actuator forces (paper Sec. 3.2, Table 2, Figs. 7-8)", text, [table, static_t],
-                   {"fig07_08_actuator_forces": plot_figures_7_8(results, leg_labels=labels)},
+                   {"fig07_08_actuator_forces": plot_figures_7_8(
+                       results, leg_labels=labels, force_limit_n=load_scenario(SHIPPED.scenario).legs.force_limit_n)},
                    {"max_abs_force_n": {f"{r.profile.motion}_{r.load_kg:g}kg": r.max_abs_force_n for r in results},
                     "max_abs_force_n_paper_numbering": {f"{r.profile.motion}_{r.load_kg:g}kg":
                                                         r.max_abs_force_n[list(numbering)] for r in results},
@@ -131,15 +136,11 @@ def study_forces(opt: ReproduceOptions) -> Section:
 
 
 def _paper_rows():
-    from antenna_drake.paper.values import TABLE2_MAX_FORCE_N
-
     return list(TABLE2_MAX_FORCE_N.values())
 
 
 def study_calibration(opt: ReproduceOptions) -> Section:
     """Model updating: the modal payload fitted to Table 3 (initial position, K1) only."""
-    from antenna_drake.paper.calibration import calibrate_paper
-
     res = calibrate_paper()
     opt._calibration = res  # reused by the modal and harmonic studies
     rows = [[n, res.bounds[n][0], res.bounds[n][1], res.initial[n], res.fitted[n], float(np.expm1(res.log_std[j])),
@@ -155,7 +156,7 @@ def study_calibration(opt: ReproduceOptions) -> Section:
                   note="Rigid-loop modal model of the Drake plant. These five numbers are the only data fitted.")
     sens = Table("calibration_sensitivity", "Normalised sensitivities d ln f / d ln p at the fit",
                  ["mode", *res.parameter_names], [[i + 1, *row] for i, row in enumerate(res.sensitivity)])
-    text = (f"The paper's modal model must have carried a payload it does not state (PAPER_NOTES). Least squares "
+    text = (f"The paper's modal model must have carried a payload it does not state. Least squares "
             f"over {', '.join(res.parameter_names)} matches the five given frequencies within "
             f"{100 * res.max_relative_error:.3f} % ({res.nfev} model evaluations, {res.message}). "
             "Everything the following sections compare with Table 3 (other rows) and Table 4 is a prediction of "
@@ -167,8 +168,6 @@ def study_calibration(opt: ReproduceOptions) -> Section:
 
 def study_control(opt: ReproduceOptions) -> Section:
     """Paper Sec. 5, Figs. 11-12: the closed loop (:func:`antenna_drake.paper.control_study.study_control`)."""
-    from antenna_drake.paper.control_study import study_control as run
-
     return run(opt)
 
 
@@ -187,10 +186,6 @@ def _calibrated(opt: ReproduceOptions):
 
 def study_modal(opt: ReproduceOptions) -> Section:
     """Paper Sec. 4.1, Table 3: natural frequencies and mode shapes, initial position and roll 20 deg, K1 and K2."""
-    from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
-    from antenna_drake.paper.tables import table3
-    from antenna_drake.plots.modal import plot_mode_shapes
-    from antenna_drake.report import percent_difference
 
     s = _calibrated(opt)
     an = ModalAnalyser(s)
@@ -222,8 +217,11 @@ def study_modal(opt: ReproduceOptions) -> Section:
     home = an.analyse(pose_from_angles(an, 0.0), method="linearize")
     roll = an.analyse(pose_from_angles(an, 20.0), method="linearize")
     r_m = s.geometry().characteristic_length_m
-    figs = {"mode_shapes_initial": plot_mode_shapes(home, r_m, "paper_calibrated, K1, initial position"),
-            "mode_shapes_roll20": plot_mode_shapes(roll, r_m, "paper_calibrated, K1, roll 20 deg")}
+    from antenna_drake.plots.common import load_text
+
+    who = f"{s.name} ({load_text(s)}), K1"
+    figs = {"mode_shapes_initial": plot_mode_shapes(home, r_m, f"{who}, initial position"),
+            "mode_shapes_roll20": plot_mode_shapes(roll, r_m, f"{who}, roll 20 deg")}
     text = (f"Lowest closure (bushing) mode {home.lowest_closure_mode_hz:.0f} Hz, {home.separation_ratio:.0f} times "
             f"the highest mechanism mode. The near-degenerate first pair at the initial position "
             f"({home.frequencies_hz[0]:.3f} / {home.frequencies_hz[1]:.3f} Hz) splits at roll 20 deg "
@@ -235,10 +233,6 @@ def study_modal(opt: ReproduceOptions) -> Section:
 
 def study_harmonic(opt: ReproduceOptions) -> Section:
     """Paper Sec. 4.2, Table 4, Figs. 9-10: harmonic response to 500 N at the platform centre, zeta 0.02."""
-    from antenna_drake.analysis.modal import ModalAnalyser
-    from antenna_drake.paper.tables import table4
-    from antenna_drake.plots.modal import plot_frf
-    from antenna_drake.report import percent_difference
 
     s = _calibrated(opt)
     rows4 = table4(ModalAnalyser(s), method="linearize", num_frequencies=501 if opt.short else 2001)
@@ -260,8 +254,11 @@ def study_harmonic(opt: ReproduceOptions) -> Section:
         note="Modal superposition on the calibrated Drake linearization, structural damping ratio 0.02 per mode "
              "(given). 'Exact peak': each resonance located to machine precision. '50/decade grid': the same "
              "response sampled on the paper's logarithmic grid, which under-samples resonances narrower than its "
-             "4.7 % spacing (PAPER_NOTES).",
+             "4.7 % spacing.",
     )
-    figs = {"fig09_harmonic_initial": plot_frf(rows4, "initial"), "fig10_harmonic_roll20": plot_frf(rows4, "roll20")}
+    from antenna_drake.plots.common import load_text
+
+    figs = {"fig09_harmonic_initial": plot_frf(rows4, "initial", f"{s.name} ({load_text(s)})"),
+            "fig10_harmonic_roll20": plot_frf(rows4, "roll20", f"{s.name} ({load_text(s)})")}
     return Section("Harmonic response (paper Sec. 4.2, Table 4, Figs. 9-10)", "", [table], figs,
                    {"peak_amplitude_mm": {f"{r['position']}_{r['stiffness']}": r["peak_amplitude_mm"] for r in rows4}})
