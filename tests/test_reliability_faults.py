@@ -145,7 +145,7 @@ def _signal_inside(monkeypatch, module, name):
 
 
 @pytest.mark.parametrize("module, name, replaced", [
-    ("antenna_drake.cli.simulate", "load_scenario", False),  # while the run is resolved
+    ("antenna_drake.control.resolved", "load_scenario", False),  # while the run is resolved
     ("antenna_drake.cli.simulate", "stop_on_signals", False),  # after the lock, before the handler of the run
     ("antenna_drake.cli.simulate", "write_results", False),  # while the results are written
     ("antenna_drake.output_folders", "_replace_dir", True),  # while the folder is put in place: held till done

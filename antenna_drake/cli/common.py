@@ -8,8 +8,7 @@ import math
 import sys
 
 from antenna_drake.calibration import CalibrationError
-from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
-from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.controllers import choose_controller
 from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.validation import ConfigError
 from antenna_drake.io import OutputExistsError, OutputWriteError, to_json
@@ -122,18 +121,13 @@ def load_scenario_arg(args):
 
     overrides = getattr(args, "overrides", ())
     check_scenario_overrides(overrides)
-    scenario = load_scenario(args.scenario, overrides)
-    check_scenario(scenario)
-    return scenario
+    return load_scenario(args.scenario, overrides)  # every field checked, the plausibility included
 
 
 def controller_config_for(name: str | None, scenario):
     """The controller a loop analysis uses: the scenario's controller section when --controller is left out or
     names that controller (its settings kept, as simulate does), else ``name``'s defaults (cascade without either)."""
-    own = getattr(scenario, "controller", None)
-    if own is not None and (name is None or controller_name_of(own) == name):
-        return own
-    return default_controller_config(name or DEFAULT_CONTROLLER)
+    return choose_controller(name, getattr(scenario, "controller", None))
 
 
 def empty_platform_note(command: str, scenario) -> str | None:

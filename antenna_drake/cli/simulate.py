@@ -32,7 +32,6 @@ the same ``--out`` while one is running exits 2 naming its PID.
 
 from __future__ import annotations
 
-import dataclasses
 import signal
 import sys
 from pathlib import Path
@@ -42,29 +41,19 @@ from antenna_drake.cli.common import (
     UsageError,
     add_json_argument,
     add_scenario_argument,
-    check_scenario_overrides,
     finite_float,
     with_empty_platform_note,
 )
 from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
-from antenna_drake.config.controllers import controller_name_of, controller_names, default_controller_config
+from antenna_drake.cli.run_flags import resolve_from_args
+from antenna_drake.config.controllers import controller_names
 from antenna_drake.config.maneuver import MANEUVERS
-from antenna_drake.config.model_error import FIELDS
-from antenna_drake.config.plausibility import check_run, check_scenario
-from antenna_drake.config.run import (
-    RunConfig,
-    apply_run_override,
-    check_exact_state_controller,
-    load_run_config,
-    run_to_yaml,
-    shipped_run_names,
-)
-from antenna_drake.config.scenario import LEG_MODELS, load_scenario, resolve_scenario_path, scenario_dir
-from antenna_drake.config.wind import WindConfig
+from antenna_drake.config.model_error import FIELDS as MODEL_ERROR_FIELDS
+from antenna_drake.config.run import run_to_yaml, shipped_run_names
+from antenna_drake.config.scenario import LEG_MODELS
 from antenna_drake.control.health import SimulationHealthError, SimulationInterrupted, StopRequest, stop_on_signals
 from antenna_drake.control.results import write_animation_html, write_results
 from antenna_drake.control.simulate import simulate_run
-from antenna_drake.control.trajectory import check_maneuver_in_workspace, get_maneuver
 from antenna_drake.io import check_output_dir, dir_has_content, free_sibling, staged_output_dir
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
@@ -74,76 +63,6 @@ EXIT_HEALTH_FAILURE = 3
 NAME = "simulate"
 HELP = ("run a closed loop (series-elastic legs, sensors, the cascade controller by default) on a pointing "
         "maneuver; write logs (.npz, .csv), metadata.json (and with --plots the plots) to --out")
-
-
-def _run_keys() -> set[str]:
-    """RunConfig fields that --set addresses (everything else goes to the scenario)."""
-    return {f.name for f in dataclasses.fields(RunConfig)}
-
-
-#: The run fields each flag sets (a --set of the same field beside the flag is contradictory).
-_FLAG_FIELDS = {
-    "duration": ("--duration", ("duration_s",)),
-    "maneuver": ("--maneuver", ("maneuver",)),
-    "controller": ("--controller", ("controller",)),  # --set controller.KEY=... tunes it, controller=... replaces
-    "law": ("--law", ("controller",)),
-    "leg_model": ("--leg-model", ("leg_model",)),
-    "exact_state": ("--exact-state", ("exact_state_feedback",)),
-    "wind_speed_m_s": ("--wind-speed-m-s", ("wind.mean_speed_m_s",)),
-    "wind_direction_deg": ("--wind-direction-deg", ("wind.direction_deg",)),
-    "turbulence_intensity": ("--turbulence-intensity", ("wind.turbulence_intensity",)),
-    "seed": ("--seed", ("wind.seed",)),
-    "sensor_seed": ("--sensor-seed", ("sensors.seed",)),
-    "no_sensor_noise": ("--no-sensor-noise", ("sensors.noise",)),
-    "model_scale": ("--model-scale", ("model_scale",)),
-    "bushing_stiffness": ("--bushing-stiffness", ("bushing_stiffness_n_per_m",)),
-    "max_saturation_time_s": ("--max-saturation-time-s", ("health.max_saturation_time_s",)),
-    "max_bushing_deflection_m": ("--max-bushing-deflection-m", ("health.max_bushing_deflection_m",)),
-    "fk_tolerance_m": ("--fk-tolerance-m", ("health.fk_position_tolerance_m", "health.fk_rotation_tolerance_rad")),
-    "no_fk_check": ("--no-fk-check", ("health.check_forward_kinematics",)),
-    "fast": ("--fast", ("mode",)),
-    "plots": ("--plots/--no-plots", ("plots",)),
-    "frequency_ghz": ("--frequency-ghz", ("antenna.frequency_ghz",)),
-}
-
-
-def _model_error_fields() -> tuple[str, ...]:
-    return FIELDS
-
-
-def _apply_model_error_flags(run, args):
-    """``run`` with each ``--model-error KEY=VALUE`` applied (a --set of the same field beside it exits 2)."""
-    given = args.model_error or []
-    seen: dict[str, str] = {}
-    for item in given:
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not value.strip():
-            raise UsageError(f"--model-error {item}: give KEY=VALUE, e.g. leg_stiffness=-0.1")
-        if key not in _model_error_fields():
-            raise UsageError(f"--model-error {item}: unknown key {key!r}; allowed: {', '.join(_model_error_fields())}")
-        if key in seen:
-            raise UsageError(f"--model-error {seen[key]} and --model-error {item} both set model_error.{key}; "
-                             "give one of them")
-        seen[key] = item
-        for other in getattr(args, "overrides", []) or []:
-            k = ".".join(p.strip() for p in other.split("=", 1)[0].strip().split("."))
-            if k in ("model_error", f"model_error.{key}"):
-                raise UsageError(f"--model-error {item} and --set {other} both set model_error.{key}; give one of them")
-        run = apply_run_override(run, f"model_error.{key}={value.strip()}")
-    return run
-
-
-def _check_set_against_flags(args, item: str) -> None:
-    """A --set naming a field (or its section) that a given flag also sets exits 2: give one of them."""
-    key = ".".join(p.strip() for p in item.split("=", 1)[0].strip().split("."))
-    for dest, (flag, fields) in _FLAG_FIELDS.items():
-        value = getattr(args, dest, None)
-        if value is None or (value is False and dest != "plots"):  # store_true flags: False is "not given"
-            continue
-        for f in fields:
-            if key == f or f.startswith(key + "."):
-                raise UsageError(f"{flag} and --set {item} both set {f}; give one of them")
 
 
 def add_arguments(parser):
@@ -186,7 +105,7 @@ def add_arguments(parser):
     parser.add_argument("--model-error", action="append", default=None, metavar="KEY=VALUE", dest="model_error",
                         help="a term of the controller's model error (repeatable), e.g. leg_stiffness=-0.1, "
                              "joint_position_m=5e-5, payload_mass=0.2, leg_temperature_difference_k=5; keys: "
-                             + ", ".join(_model_error_fields()) + " (docs/model_error_and_friction.md)")
+                             + ", ".join(MODEL_ERROR_FIELDS) + " (docs/model_error_and_friction.md)")
     parser.add_argument("--bushing-stiffness", type=finite_float("--bushing-stiffness", 1e6, 1e13), default=None,
                         metavar="N_PER_M", help="bushing stiffness of the simulated plant, N/m, [1e6, 1e13] "
                                                 "(default: chosen from the model by the closure-separation rule)")
@@ -240,112 +159,17 @@ def _seed(option: str):
 
 
 def resolve_run(args):
-    """(RunConfig, scenario, scenario overrides) from the run file, the flags and --set."""
-
-    run = load_run_config(args.config) if args.config else RunConfig()
-    if args.scenario is not None:
-        run.scenario = args.scenario
-    if args.maneuver is not None:
-        run.maneuver = args.maneuver
-        run.custom_maneuver = None
-    if args.duration is not None:
-        run.duration_s = args.duration
-    if args.controller is not None and args.law is not None and args.controller != args.law:
-        raise UsageError(f"--controller {args.controller} and --law {args.law} name different controllers; give one")
-    name = args.controller or args.law
-    if name is not None and (run.controller is None or controller_name_of(run.controller) != name):
-        run.controller = default_controller_config(name)  # the same controller as the run file's keeps its settings
-    if args.leg_model is not None:
-        run.leg_model = args.leg_model
-    if args.exact_state:
-        run.exact_state_feedback = True
-    wind_flags = (args.wind_speed_m_s, args.wind_direction_deg, args.turbulence_intensity)
-    if args.wind or any(v is not None for v in wind_flags) or args.seed is not None and run.wind is not None:
-        w = run.wind or WindConfig()
-        if args.wind_speed_m_s is not None:
-            w = dataclasses.replace(w, mean_speed_m_s=args.wind_speed_m_s)
-        if args.wind_direction_deg is not None:
-            w = dataclasses.replace(w, direction_deg=args.wind_direction_deg)
-        if args.turbulence_intensity is not None:
-            w = dataclasses.replace(w, turbulence_intensity=args.turbulence_intensity)
-        if args.seed is not None:
-            w = dataclasses.replace(w, seed=args.seed)
-        run.wind = w
-    if args.sensor_seed is not None or args.no_sensor_noise:
-        s = run.sensors
-        run.sensors = dataclasses.replace(s, seed=s.seed if args.sensor_seed is None else args.sensor_seed,
-                                          noise=False if args.no_sensor_noise else s.noise)
-    if args.model_scale is not None:
-        run.model_scale = args.model_scale
-    run = _apply_model_error_flags(run, args)
-    if args.bushing_stiffness is not None:
-        run.bushing_stiffness_n_per_m = args.bushing_stiffness
-    h = run.health
-    h = dataclasses.replace(
-        h,
-        max_saturation_time_s=h.max_saturation_time_s if args.max_saturation_time_s is None
-        else args.max_saturation_time_s,
-        max_bushing_deflection_m=h.max_bushing_deflection_m if args.max_bushing_deflection_m is None
-        else args.max_bushing_deflection_m,
-        fk_position_tolerance_m=h.fk_position_tolerance_m if args.fk_tolerance_m is None else args.fk_tolerance_m,
-        fk_rotation_tolerance_rad=h.fk_rotation_tolerance_rad if args.fk_tolerance_m is None else args.fk_tolerance_m,
-        check_forward_kinematics=h.check_forward_kinematics and not args.no_fk_check)
-    run.health = h
-    if args.plots is not None:
-        run.plots = args.plots
-    if args.fast:
-        run.mode = "fast"
-    if args.fk_tolerance_m is not None and (not run.health.check_forward_kinematics or run.mode == "fast"):
-        why = ("--fast (the fast mode has no forward-kinematics check)" if run.mode == "fast" else
-               "--no-fk-check" if args.no_fk_check else "the run file's health.check_forward_kinematics: false")
-        raise UsageError(f"--fk-tolerance-m {args.fk_tolerance_m:g} has no effect with {why}; give one of them")
-    scenario_sets = list(run.scenario_overrides)
-    run_keys = _run_keys()
-    for item in getattr(args, "overrides", []) or []:
-        key = item.split("=", 1)[0].strip().split(".")[0]
-        _check_set_against_flags(args, item)
-        if key == "custom_maneuver" and args.maneuver is not None:
-            raise UsageError(f"--maneuver {args.maneuver} and --set {item} both choose the maneuver; give one")
-        if key in run_keys and key not in ("scenario",):
-            run = apply_run_override(run, item)
-        else:
-            scenario_sets.append(item)
-    if args.frequency_ghz is not None:  # the antenna's frequency: a scenario field (antenna.frequency_ghz)
-        scenario_sets.append(f"antenna.frequency_ghz={args.frequency_ghz!r}")
-    run.scenario_overrides = scenario_sets
-    if args.seed is not None:  # also a wind section made by --set wind.KEY=...
-        if run.wind is None:
-            raise UsageError(f"--seed {args.seed} seeds the wind gusts and this run has no wind: add --wind (or "
-                             "--wind-speed-m-s), or use --sensor-seed for the sensor noise")
-        run.wind = dataclasses.replace(run.wind, seed=args.seed)
-    run.validate()
-
-    check_scenario_overrides(run.scenario_overrides)
-    scenario = load_scenario(run.scenario, run.scenario_overrides)
-    check_scenario(scenario)
-    run.scenario = _absolute_scenario_path(run.scenario)  # the recorded run reruns from any folder
-    if run.controller is None:  # record the controller the run will use (metadata reruns it exactly)
-        run.controller = scenario.controller or default_controller_config(
-            "inverse_dynamics" if run.exact_state_feedback else "cascade")
-    check_exact_state_controller(run)
-    return run, scenario
-
-
-def _absolute_scenario_path(name_or_path: str) -> str:
-    """A shipped scenario's name unchanged; a scenario file as an absolute path (metadata.json's run YAML)."""
-    path = resolve_scenario_path(name_or_path)
-    if path.stem == name_or_path and path.parent == scenario_dir():
-        return name_or_path
-    return str(path.absolute())
+    """(RunConfig, scenario) of the command line, resolved once (kept for scripts; :func:`run` uses the
+    :class:`~antenna_drake.control.resolved.ResolvedRun` of :func:`antenna_drake.cli.run_flags.resolve_from_args`)."""
+    r = resolve_from_args(args)
+    return r.run, r.scenario
 
 
 def run(args) -> CommandResult:
     check_output_dir(args.out, args.force)  # before loading anything (again under its lock below)
 
-    cfg, scenario = resolve_run(args)
-    maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)
-    check_run(cfg, maneuver.move_duration_s)
-    check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    resolved = resolve_from_args(args)
+    cfg, scenario, maneuver = resolved.run, resolved.scenario, resolved.maneuver
     if getattr(args, "model", "full") == "linear":
         from antenna_drake.cli.simulate_linear import run_linear
 
@@ -367,7 +191,7 @@ def run(args) -> CommandResult:
 
                 meshcat = StartMeshcat()
             try:
-                result = simulate_run(cfg, scenario, maneuver, meshcat=meshcat, stop=stop, progress=progress)
+                result = simulate_run(resolved, meshcat=meshcat, stop=stop, progress=progress)
                 bar.update_time(float(result.summary.get("simulated_time_s", bar.done)))
             except (SimulationHealthError, SimulationInterrupted) as e:
                 result, failure = e.result, e.failure

@@ -17,6 +17,7 @@ A leg beyond a limit is a result (``ok: false``, exit 0), not an error.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from antenna_drake import sizing
@@ -25,17 +26,14 @@ from antenna_drake.cli.common import (
     UsageError,
     add_json_argument,
     add_scenario_argument,
-    check_scenario_overrides,
     finite_float,
     whole_number,
 )
 from antenna_drake.cli.outputs import csv_text
-from antenna_drake.config.controllers import default_controller_config
-from antenna_drake.config.maneuver import MANEUVERS, get_maneuver
-from antenna_drake.config.plausibility import check_scenario
-from antenna_drake.config.run import RunConfig, load_run_config, shipped_run_names
-from antenna_drake.config.scenario import load_scenario
+from antenna_drake.config.maneuver import MANEUVERS
+from antenna_drake.config.run import shipped_run_names
 from antenna_drake.control.health import SimulationHealthError
+from antenna_drake.control.resolved import resolve_run
 from antenna_drake.control.simulate import simulate_run
 from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
 from antenna_drake.plots.common import save_png
@@ -95,20 +93,13 @@ def _check_args(args) -> None:
 
 
 def _resolve_run(args):
-    """(RunConfig, scenario as loaded, maneuver) of --config / --scenario / --maneuver."""
-    run = load_run_config(args.config) if args.config else RunConfig()
-    if args.scenario is not None:
-        run.scenario = args.scenario
+    """(RunConfig, scenario, maneuver) of --config / --scenario / --maneuver / --set, resolved once
+    (:func:`antenna_drake.control.resolved.resolve_run`; every --set item is a scenario field here)."""
+    items = [] if args.scenario is None else [f"scenario={json.dumps(args.scenario)}"]
     if args.maneuver is not None:
-        run.maneuver, run.custom_maneuver = args.maneuver, None
-    run.scenario_overrides = [*run.scenario_overrides, *(args.overrides or [])]
-    check_scenario_overrides(run.scenario_overrides)
-    scenario = load_scenario(run.scenario, run.scenario_overrides)
-    check_scenario(scenario)
-    if run.controller is None:
-        run.controller = scenario.controller or default_controller_config("cascade")
-    maneuver = run.custom_maneuver.to_maneuver() if run.custom_maneuver is not None else get_maneuver(run.maneuver)
-    return run, scenario, maneuver
+        items += [f"maneuver={json.dumps(args.maneuver)}", "custom_maneuver=null"]
+    r = resolve_run(args.config, items, list(args.overrides or []))
+    return r.run, r.scenario, r.maneuver
 
 
 def _closed_loop(run, scenario, maneuver, load):

@@ -217,3 +217,18 @@ def controller_name_of(config) -> str:
 
 
 DEFAULT_CONTROLLER = "cascade"
+
+
+def choose_controller(name: str | None = None, *sections, exact_state: bool = False):
+    """The controller a run or an analysis uses: the precedence of the places that may give one, written once.
+
+    ``sections``: the controller sections that may hold one, highest precedence first (a run file's, then the
+    scenario's; None where absent). The first section given is the controller, unless ``name``
+    (``--controller NAME``) names another controller: then ``name``'s defaults. With no section: ``name``'s
+    defaults, else the default controller (``cascade``; ``inverse_dynamics`` for ``exact_state`` runs, the only
+    law that reads the exact state).
+    """
+    own = next((s for s in sections if s is not None), None)
+    if own is not None and (name is None or controller_name_of(own) == name):
+        return own
+    return default_controller_config(name or ("inverse_dynamics" if exact_state else DEFAULT_CONTROLLER))

@@ -224,8 +224,6 @@ def _split_controller(data: dict, source: str):
     tag = getattr(node, "tag", "")
     cls = controller_config_class_by_tag(tag) if tag else None
     if tag and cls is None:
-        from antenna_drake.config.controllers import controller_names
-
         raise ConfigError(f"{source}: controller: the tag !{tag} names no registered controller "
                           f"(registered: {', '.join(controller_names())})")
     if cls is None:
@@ -276,9 +274,10 @@ def resolve_run_file(path: str | Path) -> Path:
                       f"(shipped: {', '.join(shipped_run_names())})")
 
 
-def load_run_config(path: str | Path, overrides=()) -> RunConfig:
+def load_run_config(path: str | Path, overrides=(), validate: bool = True) -> RunConfig:
     """Load and validate a run file (a path, or a shipped run's name); a relative ``scenario`` path is taken
-    relative to the file."""
+    relative to the file. ``validate=False``: the caller validates the run once it is complete
+    (:func:`antenna_drake.control.resolved.resolve_run`)."""
     p = resolve_run_file(path)
     source = f"run file {p}"
     text = yaml_io.read_config_text(p, "run file")
@@ -297,13 +296,18 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
         cand = p.parent / run.scenario
         if not Path(run.scenario).is_absolute() and cand.exists():
             run.scenario = str(cand)
-    run.validate()
+    if validate:
+        run.validate()
     return run
 
 
 def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     """``run`` with one dotted ``KEY=VALUE`` applied (controller keys into its own section)."""
     parts, value = yaml_io.split_override(item)
+    if parts == ["controller"] and value.strip() in controller_names():  # a controller by name (--controller)
+        name = value.strip()
+        keep = run.controller is not None and controller_name_of(run.controller) == name  # keeps its settings
+        return dataclasses.replace(run, controller=run.controller if keep else default_controller_config(name))
     if parts == ["controller"]:  # the whole section, tagged like the file: controller=!CascadeControllerConfig {...}
         source = f"--set {item}"
         data = yaml_io.parse_mapping(f"controller: {value}" if value else "controller: null", source)
@@ -316,8 +320,6 @@ def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     if parts[0] == "controller" and len(parts) > 1:
         ctrl = run.controller
         if ctrl is None:
-            from antenna_drake.config.controllers import default_controller_config
-
             ctrl = default_controller_config("cascade")
         text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
         return dataclasses.replace(run, controller=yaml_io.load_typed(type(ctrl), text, f"--set {item}",

@@ -32,7 +32,7 @@ from antenna_drake.analysis import equilibrium as eqm
 from antenna_drake.analysis.modal import MIN_SEPARATION_RATIO, home_frequencies_hz
 from antenna_drake.analysis.reduced import leg_lumped_masses, reduced_model
 from antenna_drake.closed_form import ClosedFormModel
-from antenna_drake.config.controllers import DEFAULT_CONTROLLER, WorkspaceControllerConfig, default_controller_config
+from antenna_drake.config.controllers import WorkspaceControllerConfig, choose_controller
 from antenna_drake.config.health import HealthLimits
 from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.control.actuators import add_actuator_drive, selection_matrix
@@ -284,11 +284,7 @@ class ClosedLoop:
 
 
 def _resolve_controller(scenario, controller):
-    if controller is not None:
-        return controller
-    if scenario.controller is not None:
-        return scenario.controller
-    return default_controller_config(DEFAULT_CONTROLLER)
+    return choose_controller(None, controller, scenario.controller)
 
 
 def build_closed_loop(

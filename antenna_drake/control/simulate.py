@@ -70,6 +70,7 @@ from antenna_drake.control.health import (
 from antenna_drake.control.limit_cycle import detect_limit_cycle
 from antenna_drake.control.model_error import controller_scenario as model_scenario
 from antenna_drake.control.model_error import sensor_errors
+from antenna_drake.control.resolved import ResolvedRun, resolve_run, resolved_with
 from antenna_drake.control.results import write_results as _w
 from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
 from antenna_drake.parameters import scale_body_masses
@@ -155,12 +156,23 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
     ------
     SimulationHealthError, SimulationInterrupted : with ``.result`` the partial result.
     """
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-
     config = SimulationConfig() if config is None else config
     config.validate()
     maneuver = get_maneuver(maneuver) if isinstance(maneuver, str) else maneuver
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    if controller_model is None:  # the model error applies to the controller's scenario (the plant stays the truth)
+        base = scenario if controller_scenario is None else controller_scenario
+        erroneous = model_scenario(base, config.model_error)
+        controller_scenario = controller_scenario if erroneous is None else erroneous
+    return _simulate(scenario, maneuver, config, controller_model, controller_scenario, meshcat, stop, progress,
+                     disturbance)
+
+
+def _simulate(scenario, maneuver: Maneuver, config: SimulationConfig, controller_model, controller_scenario,
+              meshcat=None, stop: StopRequest | None = None, progress=None, disturbance=None) -> ClosedLoopResult:
+    """:func:`simulate_closed_loop` on inputs already validated (and the controller's scenario final)."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
     duration = maneuver.move_duration_s if config.duration_s is None else float(config.duration_s)
 
     se = (config.leg_model or scenario.leg_model) == "series_elastic"
@@ -168,10 +180,6 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
                                                          mode=config.mode)
     plant_scenario, c_leg = with_structural_damping(plant_scenario, config.structural_damping_ratio if se else 0.0)
 
-    if controller_model is None:  # the model error applies to the controller's scenario (the plant stays the truth)
-        base = scenario if controller_scenario is None else controller_scenario
-        erroneous = model_scenario(base, config.model_error)
-        controller_scenario = controller_scenario if erroneous is None else erroneous
     health_limits = config.health
     if config.mode == "fast" and config.resolved_simulator_config() is None:
         from antenna_drake.control.stepping import fast_health_limits
@@ -248,26 +256,22 @@ def simulate_closed_loop(scenario, maneuver: Maneuver | str = "paper", config: S
 
 
 def simulate_run(run, scenario=None, maneuver: Maneuver | None = None, **kwargs) -> ClosedLoopResult:
-    """Run one :class:`~antenna_drake.config.run.RunConfig` (a run file, ``load_run_config(NAME_OR_PATH)``).
+    """Run one closed-loop run: a :class:`~antenna_drake.control.resolved.ResolvedRun` (trusted as it is), or a
+    :class:`~antenna_drake.config.run.RunConfig` (``load_run_config(NAME_OR_PATH)``, resolved here first).
 
     The same run as ``antenna-drake simulate --config RUN`` without writing files: its scenario with
-    ``scenario_overrides``, its maneuver, and the controller designed for the ``model_scale`` model.
-    ``scenario`` / ``maneuver``: already resolved from ``run`` by the caller (not loaded again).
-    ``kwargs`` go to :func:`simulate_closed_loop` (``stop``, ``progress``, ``meshcat``, ``disturbance``).
+    ``scenario_overrides``, its maneuver, and the controller designed for its model (``model_scale``,
+    ``model_error``). ``scenario`` / ``maneuver`` (with a RunConfig): already loaded by the caller, used instead
+    of loading them again. ``kwargs`` go to :func:`simulate_closed_loop` (``stop``, ``progress``, ``meshcat``,
+    ``disturbance``).
     """
-    run.validate()
-    if scenario is None:
-        from antenna_drake.config.plausibility import check_scenario
-        from antenna_drake.config.scenario import load_scenario
-
-        scenario = load_scenario(run.scenario, run.scenario_overrides)
-        check_scenario(scenario)
-    if maneuver is None:
-        maneuver = (run.custom_maneuver.to_maneuver() if run.custom_maneuver is not None
-                    else get_maneuver(run.maneuver))
-    ctrl_scenario = scaled_model_scenario(scenario, run.model_scale) if run.model_scale != 1.0 else None
-    # (run.model_error is applied over it by simulate_closed_loop)
-    return simulate_closed_loop(scenario, maneuver, run, controller_scenario=ctrl_scenario, **kwargs)
+    if not isinstance(run, ResolvedRun):
+        if scenario is None:
+            run = resolve_run(run=run)
+        else:
+            run.validate()
+            run = resolved_with(run, scenario, maneuver)
+    return _simulate(run.scenario, run.maneuver, run.run, None, run.model_scenario, **kwargs)
 
 
 def _setup(cl, config: SimulationConfig, k_bushing: float) -> dict:
