@@ -171,7 +171,9 @@ def _identified_and_linear(friction_model):
     y = y[:, amp > 1e-3 * amp.max()] / amp[amp > 1e-3 * amp.max()]
     f, zeta = _era_poles(y, float(t[1] - t[0]), 12)
     cl, ctx, _ = build_loop_model(s)
-    lin = [(p["frequency_hz"], p["damping_ratio"]) for p in poles(discrete_loop(cl, ctx)) if 1.0 < p["frequency_hz"] < 200]
+    all_poles = poles(discrete_loop(cl, ctx))
+    assert max(p["magnitude_z"] for p in all_poles) < 1.0  # stable, and no marginal pole from the friction model
+    lin = [(p["frequency_hz"], p["damping_ratio"]) for p in all_poles if 1.0 < p["frequency_hz"] < 200]
     return sorted(zip(f, zeta), key=lambda p: p[1]), sorted(lin, key=lambda p: p[1])
 
 

@@ -42,8 +42,11 @@ Friction (``actuator.friction_model``)
     only deflects the bristles (presliding, ``F / sigma_0``); in steady sliding
     ``F = -g(v) sgn(v)``. Its small-signal equivalent at rest (z = 0, v = 0) is a
     spring ``sigma_0`` in parallel with a damper ``sigma_1`` to ground
-    (``dz/dt = v``, ``F = -(sigma_0 z + sigma_1 v)``), which linear analyses
-    include (:func:`lugre_small_signal`). In sliding, ``dz/dt`` relaxes at
+    (``dz/dt = v``, ``F = -(sigma_0 z + sigma_1 v)``, :func:`lugre_small_signal`).
+    Since ``dz/dt`` is the nut's own speed there, ``z`` is the nut's travel from
+    the operating point, and linear analyses include the equivalent without a
+    state of its own: ``F = -sigma_0 (x_nut - x_nut0) - sigma_1 v`` (a separate
+    integrator would add a pole at exactly z = 1). In sliding, ``dz/dt`` relaxes at
     ``sigma_0 |v| / g(v)`` (1/s): an explicit integrator needs steps below
     ``2 g / (sigma_0 |v|)`` (0.48 ms at 0.25 m/s with the shipped values).
 """
@@ -58,7 +61,6 @@ from pydrake.systems.primitives import (
     Adder,
     AffineSystem,
     FirstOrderLowPassFilter,
-    LinearSystem,
     MatrixGain,
     Multiplexer,
     Saturation,
@@ -169,20 +171,27 @@ def lugre_steady_force_n(actuator, speed_m_s) -> np.ndarray:
     return -(fc + (fs - fc) * np.exp(-(v / vst) ** 2)) * np.sign(v)
 
 
-def _add_friction(builder, ap, drive_force, systems: dict, *, small_signal: bool):
+def _add_friction(builder, ap, drive_force, systems: dict, *, small_signal: bool, nut_positions_m=None):
     """The drive force plus the nut friction of ``actuator.friction_model`` (module docstring)."""
     a, n = ap.scenario.actuator, kin.NUM_LEGS
     nq, nv = ap.plant.num_positions(), ap.plant.num_velocities()
     S_v = selection_matrix(nq + ap.actuator_v_index, nq + nv)
-    if a.friction_model == "lugre":
+    if a.friction_model == "lugre" and small_signal:
+        # F = -sigma_0 (x - x0) - sigma_1 v on the plant state (module docstring)
+        s0, s1 = float(a.bristle_stiffness_n_per_m), float(a.bristle_damping_n_s_per_m)
+        S_q = selection_matrix(ap.actuator_q_index, nq + nv)
+        x0 = np.zeros(n) if nut_positions_m is None else np.asarray(nut_positions_m, float)
+        fr = builder.AddSystem(AffineSystem(np.zeros((0, 0)), np.zeros((0, nq + nv)), np.zeros(0),
+                                            np.zeros((n, 0)), -s0 * S_q - s1 * S_v, s0 * x0))
+        fr.set_name("lugre_friction_small_signal")
+        builder.Connect(ap.plant.get_state_output_port(), fr.get_input_port())
+        friction = fr.get_output_port()
+        systems.update(lugre_friction=fr)
+    elif a.friction_model == "lugre":
         speed = builder.AddSystem(MatrixGain(S_v))
         speed.set_name("nut_speed")
-        if small_signal:
-            fr = builder.AddSystem(LinearSystem(*lugre_small_signal(a)))
-            fr.set_name("lugre_friction_small_signal")
-        else:
-            fr = builder.AddSystem(lugre_system(a))
-            fr.set_name("lugre_friction")
+        fr = builder.AddSystem(lugre_system(a))
+        fr.set_name("lugre_friction")
         builder.Connect(ap.plant.get_state_output_port(), speed.get_input_port())
         builder.Connect(speed.get_output_port(), fr.get_input_port(0))
         friction = fr.get_output_port(0)
@@ -208,13 +217,15 @@ def _add_friction(builder, ap, drive_force, systems: dict, *, small_signal: bool
     return add.get_output_port()
 
 
-def add_actuator_drive(builder, ap, *, coulomb: bool = True, small_signal_friction: bool = False) -> DriveHandles:
+def add_actuator_drive(builder, ap, *, coulomb: bool = True, small_signal_friction: bool = False,
+                       nut_positions_m=None) -> DriveHandles:
     """Add the drive chain of series-elastic plant ``ap`` to ``builder`` and connect it to the plant.
 
     ``ap`` must be built with ``series_elastic=True`` inside ``builder``. ``coulomb``: include the nut
     friction of ``actuator.friction_model`` (module docstring); ``small_signal_friction`` (with
     ``coulomb=False``): its small-signal equivalent at rest instead, for linear analyses (the lugre model's
-    bristle spring and damper; nothing for smoothed_coulomb).
+    bristle spring, about the nut positions ``nut_positions_m`` (6, m; the operating point), and damper;
+    nothing for smoothed_coulomb).
     """
     s = ap.scenario
     a = s.actuator
@@ -241,6 +252,6 @@ def add_actuator_drive(builder, ap, *, coulomb: bool = True, small_signal_fricti
     if coulomb and a.coulomb_friction_n > 0:
         applied = _add_friction(builder, ap, applied, systems, small_signal=False)
     elif small_signal_friction and a.coulomb_friction_n > 0:
-        applied = _add_friction(builder, ap, applied, systems, small_signal=True)
+        applied = _add_friction(builder, ap, applied, systems, small_signal=True, nut_positions_m=nut_positions_m)
     builder.Connect(applied, ap.plant.get_actuation_input_port())
     return DriveHandles(sat.get_input_port(), applied, to_n.get_output_port(), systems)

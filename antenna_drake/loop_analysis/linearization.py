@@ -52,7 +52,8 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     b.Connect(demux.get_output_port(1), to_gen_w.get_input_port())
     drive = None
     if se:
-        drive = add_actuator_drive(b, p_ap, coulomb=False, small_signal_friction=True)
+        drive = add_actuator_drive(b, p_ap, coulomb=False, small_signal_friction=True,
+                                   nut_positions_m=np.asarray(positions, float)[p_ap.actuator_q_index])
         b.Connect(demux.get_output_port(0), drive.command_input)
         b.Connect(to_gen_w.get_output_port(), plant.get_applied_generalized_force_input_port())
     else:  # forces on the leg joints through the generalized-force port (the actuation port clamps at the effort)
@@ -99,6 +100,4 @@ def plant_linearization(ap, positions, velocities, actuator_forces, *, drive_sta
     names = list(plant.GetStateNames())
     if drive is not None:
         names += [f"drive_force_{i + 1}_kN" for i in range(_N)]
-        if "lugre_friction" in drive.systems:  # the LuGre bristles' small-signal states
-            names += [f"friction_bristle_{i + 1}_um" for i in range(_N)]
     return lin.A(), lin.B(), lin.C(), lin.D() + D, names
