@@ -341,11 +341,14 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     for a in range(0, N, CHUNK_STEPS):
         b = min(a + CHUNK_STEPS, N)
         tk = t[a:b]
-        p = path_parameter(maneuver, tk)
-        p1 = path_parameter(maneuver, tk + T)
+        p_ext = path_parameter(maneuver, np.r_[tk, tk[-1] + T])  # the chunk's steps and the one after
+        p = p_ext[:-1]
         Xd, Vd, Ad = evaluate_maneuver(maneuver, m.home_pose, tk)
-        xi0 = xi0_spline(p) if xi0_spline is not None else np.tile(m.xi0[0], (b - a, 1))
-        xi1 = xi0_spline(p1) if xi0_spline is not None else xi0
+        if xi0_spline is not None:
+            xi_ext = xi0_spline(p_ext)
+            xi0, xi1 = xi_ext[:-1], xi_ext[1:]
+        else:
+            xi0 = xi1 = np.tile(m.xi0[0], (b - a, 1))
         seg, lam = _segments(nodes_p, p)
         f = xi0 - xi1
         # the controller's exact answer to the reference at the operating point (its nonlinear feed-forward)
