@@ -134,7 +134,7 @@ def test_files_named_like_temporaries_beside_the_output_are_kept(tmp_path, capsy
 # ----------------------------------------------------------------------
 def _chunk_name() -> str:
     from antenna_drake import sweep as sw
-    from antenna_drake.scenario import load_scenario
+    from antenna_drake.config.scenario import load_scenario
 
     d = Path(tempfile.mkdtemp())
     try:
