@@ -324,3 +324,62 @@ def test_the_package_imports_no_old_output_module():
                      r"import antenna_drake\.(io|output_folders|signals|metadata)\b)", re.M)
     users = [str(p.relative_to(root)) for p in root.rglob("*.py") if p not in shims and old.search(p.read_text())]
     assert users == []
+
+
+# ----------------------------------------------------------------------
+# Outputs that belong together
+# ----------------------------------------------------------------------
+def test_a_fit_without_full_rank_removes_the_previous_covariance_and_predict_reads_the_pair(tmp_path, capsys):
+    """calibrate --force: the covariance is replaced or removed with its fit, never left from another fit."""
+    from antenna_drake.calibration import CalibrationError, check_fit_pair, fit_id
+    from antenna_drake.config.uncertainty import load_covariance
+    from antenna_drake.paper.predictions import scenario_covariance
+
+    out, cov = tmp_path / "Y.yaml", tmp_path / "Y.covariance.yaml"
+    full = ["calibrate", "--target-hz", "60,60", "--param", "mass_scale=0.5:3", "--out", str(out)]
+    code, _, err = _run(full, capsys)
+    assert code == 0 and cov.exists() and fit_id(out) == fit_id(cov) is not None, err
+    # a relative parameter reads 1 in the fitted scenario: the covariance records it so, and predict takes it
+    assert load_covariance(cov).values == [1.0]
+    config = type("C", (), {"calibration_covariance": ""})()
+    got, where = scenario_covariance(str(out), config)
+    assert got is not None and where == str(cov)
+    # one target for two parameters: rank deficient, no covariance; the previous one goes with the old fit
+    code, stdout, err = _run(["calibrate", "--target-hz", "60", "--param", "mass_scale=0.5:3", "--param",
+                              "leg_stiffness_n_per_m=1e6:1e9", "--out", str(out), "--force"], capsys)
+    assert code == 0 and "(no covariance: rank deficient)" in stdout, err
+    assert out.exists() and not cov.exists()
+    assert scenario_covariance(str(out), config)[0] is None
+    # a pair torn by a kill between the two renames (a covariance of another fit) is refused, not mixed
+    code, _, _ = _run([*full, "--force"], capsys)
+    assert code == 0
+    text = out.read_text()
+    out.write_text(text.replace(fit_id(out), "0" * 16))
+    with pytest.raises(CalibrationError, match="belongs to another fit"):
+        check_fit_pair(out, cov)
+
+
+def test_a_resume_needs_room_only_for_the_chunks_still_to_write(tmp_path, monkeypatch):
+    """After a full disk, freeing the space the remaining chunks and the merged file need allows the resume."""
+    from antenna_drake.sweep import store
+
+    out = tmp_path / "s.csv"
+    store.parts_dir(out).mkdir()
+    (store.parts_dir(out) / "chunk-00000-0123456789ab.csv").write_bytes(b"x" * 30_000)  # already written
+    merged = 1000 * 10 * store.BYTES_PER_CELL  # 80 kB: the merged file; the chunks estimate the same
+    need = merged + (merged - 30_000)
+    real = os.statvfs
+
+    def free(n):
+        class V:
+            f_blocks, f_frsize, f_bavail = real(tmp_path).f_blocks, 1, n
+        return lambda p: V()
+
+    monkeypatch.setattr(os, "statvfs", free(need))
+    store.check_free_space(out, 1000, 10)  # exactly enough
+    monkeypatch.setattr(os, "statvfs", free(need - 1))
+    with pytest.raises(store.SweepOutputError, match=r"needs at least 130000 bytes more .* and 129999 bytes are free"):
+        store.check_free_space(out, 1000, 10)
+    monkeypatch.setattr(os, "statvfs", free(50_000))
+    with pytest.raises(store.SweepOutputError, match=r"needs at least 0\.13 MB more .* and 50 kB are free"):
+        store.check_free_space(out, 1000, 10)

@@ -196,8 +196,11 @@ def check_free_space(out: Path, num_samples: int, num_columns: int, field: str =
         return
     free = v.f_bavail * v.f_frsize
     if v.f_blocks and need > free:
-        raise SweepOutputError(field, f" {out}: the sweep needs at least {_size(need)} more (chunk files still to "
-                                      f"write and the merged file) and {_size(free)} are free on that disk")
+        shown = (_size(need), _size(free))
+        if shown[0] == shown[1]:  # too close to tell apart when rounded
+            shown = (f"{need} bytes", f"{free} bytes")
+        raise SweepOutputError(field, f" {out}: the sweep needs at least {shown[0]} more (chunk files still to "
+                                      f"write and the merged file) and {shown[1]} are free on that disk")
 
 
 def make_parent(out: Path, field: str = "out") -> None:
