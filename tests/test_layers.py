@@ -44,10 +44,7 @@ RANK = {name: i for i, (name, _) in enumerate(LAYERS)}
 
 # Imports that break the layers today, each with what removes it. The test fails on any other break, and on an
 # entry here that no longer breaks anything (then delete it).
-KNOWN_BREAKS = {
-    # simulation code that draws: the figures move to the caller with the outputs layer
-    ("antenna_drake.control.results", "antenna_drake.plots.control"),
-}
+KNOWN_BREAKS: set[tuple[str, str]] = set()
 
 # Modules that load other modules by a name computed at run time (checked otherwise: COMMAND_MODULES are the
 # command modules; the shims' targets are string constants found here like any other).

@@ -56,6 +56,7 @@ from antenna_drake.control.health import SimulationHealthError, SimulationInterr
 from antenna_drake.control.results import write_animation_html, write_results
 from antenna_drake.control.simulate import simulate_run
 from antenna_drake.outputs.folders import check_output_dir, dir_has_content, free_sibling, staged_output_dir
+from antenna_drake.plots.control import closed_loop_figures
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
@@ -201,6 +202,7 @@ def run(args) -> CommandResult:
             if failure is not None and had_content:
                 stage.target = free_sibling(out, ".incomplete")  # never replace results by an incomplete run
             names = write_results(result, stage.path, scenario, plots=cfg.plots, run_yaml=run_to_yaml(cfg),
+                                  figures=closed_loop_figures(result) if cfg.plots else None,
                                   extra_metadata={"model_scale": cfg.model_scale,
                                                   "model_error": cfg.model_error.as_dict(), "command": "simulate",
                                                   "options": options})

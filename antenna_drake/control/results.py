@@ -1,4 +1,4 @@
-"""Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, plots.
+"""Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, figures.
 
 Every file is written atomically into a folder that already exists (normally
 the staging folder of :func:`antenna_drake.outputs.folders.staged_output_dir`). A result
@@ -7,13 +7,14 @@ that stopped early (``result.failure``) is marked in every file:
 message) in ``summary.json`` and ``metadata.json``; a first line
 ``# INCOMPLETE: <message>`` in ``closed_loop.csv`` (before the column names);
 ``complete = False`` in ``closed_loop.npz``; a file ``INCOMPLETE.txt``; a red
-note on the plots.
+note on the figures (drawn by the caller: :func:`antenna_drake.plots.control.closed_loop_figures`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -89,11 +90,14 @@ def _png(fig) -> bytes:
 
 
 def write_results(result, out_dir, scenario, extra_metadata: dict | None = None, plots: bool = True,
-                  run_yaml: str | None = None) -> dict:
-    """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` (and plots).
+                  run_yaml: str | None = None, figures: dict | None = None) -> dict:
+    """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` (and the figures).
 
     ``run_yaml``: the fully resolved run configuration (``metadata.json`` key
-    ``run_config_yaml``; ``simulate --config`` of it reruns the run). Returns
+    ``run_config_yaml``; ``simulate --config`` of it reruns the run).
+    ``figures``: {file stem: matplotlib figure} drawn by the caller (e.g.
+    :func:`antenna_drake.plots.control.closed_loop_figures`), written as
+    ``STEM.png`` when ``plots`` is true; this module draws nothing. Returns
     {file kind: path}.
     """
 
@@ -140,15 +144,12 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
         files["incomplete"] = atomic_write_text(
             out / "INCOMPLETE.txt", f"This run is INCOMPLETE: it stopped at t = {failure.time_s:.6g} s "
                                     f"(condition {failure.condition}).\n{failure.message}\n")
-    if plots:
-        from antenna_drake.plots.control import plot_actuator_forces, plot_tracking_error
-
-        for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
-            fig = fn(result)
-            if failure is not None:
-                fig.text(0.01, 0.005, f"INCOMPLETE: stopped at t = {failure.time_s:.4g} s ({failure.condition})",
-                         color="red", fontsize=8, va="bottom")
-            files[name] = atomic_write_bytes(out / f"{name}.png", _png(fig))
+    if plots and figures is None:
+        warnings.warn("antenna_drake.control.results.write_results draws no figures any more; pass figures="
+                      "antenna_drake.plots.control.closed_loop_figures(result) (or plots=False)", DeprecationWarning,
+                      stacklevel=2)
+    for name, fig in (figures or {}).items() if plots else ():
+        files[name] = atomic_write_bytes(out / f"{name}.png", _png(fig))
     return {k: str(v) for k, v in files.items()}
 
 

@@ -71,8 +71,8 @@ from antenna_drake.control.limit_cycle import detect_limit_cycle
 from antenna_drake.control.model_error import controller_scenario as model_scenario
 from antenna_drake.control.model_error import sensor_errors
 from antenna_drake.control.resolved import ResolvedRun, resolve_run, resolved_with
-from antenna_drake.control.results import write_results as _w
 from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
+from antenna_drake.deprecation import moved, same_names
 from antenna_drake.parameters import scale_body_masses
 from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
 from antenna_drake.rotations import pose_error, rpy_equivalent_error
@@ -386,12 +386,5 @@ def summarize(logs: dict, duration_s: float, wall_time_s: float, force_limit_n: 
     return out
 
 
-def write_results(result, out_dir, scenario, extra_metadata=None):
-    """Moved to :func:`antenna_drake.control.results.write_results` (kept as a forward)."""
-    return _w(result, out_dir, scenario, extra_metadata)
-
-
-def write_animation_html(meshcat, path) -> str:
-    from antenna_drake.control.results import write_animation_html as _w
-
-    return _w(meshcat, path)
+# Writing a run's files is not the simulation's business: the old names here lead to the results writer.
+__getattr__ = moved(__name__, same_names("antenna_drake.control.results", ["write_results", "write_animation_html"]))

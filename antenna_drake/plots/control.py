@@ -100,6 +100,20 @@ def plot_actuator_forces(result, ax=None):
     return fig
 
 
+def closed_loop_figures(result) -> dict:
+    """The figures of a closed-loop run's folder, {file stem: figure}: ``tracking_error`` and ``actuator_forces``,
+    each with a red note when the run stopped early (``result.failure``). The caller writes them
+    (:func:`antenna_drake.control.results.write_results` ``figures=``); drawing stays out of the simulation."""
+    out = {}
+    for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
+        fig = fn(result)
+        if result.failure is not None:
+            fig.text(0.01, 0.005, f"INCOMPLETE: stopped at t = {result.failure.time_s:.4g} s "
+                                  f"({result.failure.condition})", color="red", fontsize=8, va="bottom")
+        out[name] = fig
+    return out
+
+
 def plot_tracking_errors_side_by_side(results, titles):
     """Tracking errors of several runs in columns (rotation above, position below), each titled. Returns the figure."""
     import matplotlib.pyplot as plt
