@@ -36,3 +36,7 @@ def _close_figures():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+# tests/data holds inputs, not tests: the example plug-in package there is installed by a test, never imported here.
+collect_ignore = ["data"]

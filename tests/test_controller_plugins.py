@@ -1,6 +1,7 @@
 """Controllers as plug-ins: a controller defined here, registered in one place, run through the public API."""
 
 import dataclasses
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -62,8 +63,11 @@ class HoldStill(SampledController):
         return np.concatenate([self._f0, u0["encoder_leg_lengths"]])
 
 
-register_controller("hold_still", HoldStillConfig, lambda cfg, ctx: HoldStill(cfg, ctx),
-                    "test plug-in: static feed-forward + motor PD")
+def _BUILD(cfg, ctx):
+    return HoldStill(cfg, ctx)
+
+
+register_controller("hold_still", HoldStillConfig, _BUILD, "test plug-in: static feed-forward + motor PD")
 
 
 def test_a_registered_plugin_runs_through_the_public_api_and_a_run_file(tmp_path):
@@ -187,3 +191,98 @@ def test_cascade_update_is_the_documented_servo_law():
     ldot, lddot = leg_acceleration(pk, X_d, V_d, A_d, legs_d)
     np.testing.assert_allclose(x_ff, legs_d[0] + f_ff / k, atol=1e-15)
     np.testing.assert_allclose(v_ff, np.clip(ldot, -s.actuator.speed_limit_m_s, s.actuator.speed_limit_m_s))
+
+
+# ----------------------------------------------------------------------
+# One registry per plug-in kind, reachable from a package outside antenna_drake/ through entry points
+# ----------------------------------------------------------------------
+def test_a_built_in_name_or_tag_cannot_be_replaced_or_shadowed():
+    from antenna_drake.config.controllers import register_controller as register
+
+    @dataclasses.dataclass
+    class OtherConfig:
+        NAME: ClassVar[str] = "other"
+
+        def validate(self):
+            pass
+
+    with pytest.raises(ValueError, match="controller 'cascade' is registered already"):
+        register("cascade", OtherConfig, lambda c, x: None, "a replacement")
+    Shadow = dataclasses.make_dataclass("CascadeControllerConfig", [("k", float, 1.0)],
+                                        namespace={"validate": lambda self: None, "NAME": "shadow"})
+    with pytest.raises(ValueError, match=r"YAML tag !CascadeControllerConfig is controller 'cascade''s"):
+        register("shadow", Shadow, lambda c, x: None, "a shadow")
+    assert "shadow" not in controller_names() and "other" not in controller_names()
+    # the same registration again changes nothing (a module imported twice)
+    register_controller("hold_still", HoldStillConfig, _BUILD, "test plug-in: static feed-forward + motor PD")
+
+
+def test_a_sensor_port_log_or_noise_stream_in_use_is_refused():
+    from antenna_drake.control.sensor_table import Sensor, register_sensor, sensors
+
+    enc = next(s for s in sensors() if s.port == "encoder_leg_lengths")
+    with pytest.raises(ValueError, match="port 'encoder_leg_lengths' is registered already"):
+        register_sensor(dataclasses.replace(enc, unit="mm"))
+    with pytest.raises(ValueError, match="noise stream 1 is sensor 'encoder_leg_lengths''s"):
+        register_sensor(Sensor("other", 1, "m", "other_m", ("other_m",), lambda s, x, c: x[:1], None, "r", "n", 1,
+                               object()))
+
+
+PLUGIN = Path(__file__).resolve().parent / "data" / "example_plugin"
+
+
+@pytest.fixture(scope="module")
+def installed_plugin(tmp_path_factory):
+    """The example package pip-installed (no dependencies, no build isolation) into a folder of its own."""
+    import shutil
+    import subprocess
+    import sys
+
+    root = tmp_path_factory.mktemp("plugin")
+    src = shutil.copytree(PLUGIN, root / "src")  # the build leaves its files in the source: not in the tree
+    target = root / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
+                    "--disable-pip-version-check", "--target", str(target), str(src)], check=True)
+    return target
+
+
+def _cli(target, *argv):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    return subprocess.run([sys.executable, "-m", "antenna_drake.cli", *argv], capture_output=True, text=True, env=env)
+
+
+@pytest.mark.slow
+def test_the_example_package_adds_a_controller_and_a_sensor_through_entry_points(installed_plugin, tmp_path):
+    """The README's worked examples from a package outside antenna_drake/: --controller NAME, a run-file tag, the
+    sensor sampled, logged (npz, CSV) and read back against the plant state."""
+    import json
+
+    out = tmp_path / "run"
+    r = _cli(installed_plugin, "simulate", "--controller", "hold_still", "--maneuver", "hold", "--duration", "0.2",
+             "--out", str(out), "--json", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["controller"] == "hold_still" and d["max_tracking_error_deg"] < 1e-3
+    header = (out / "closed_loop.csv").read_text().splitlines()[0].split(",")
+    assert header[-1] == "laser_height_m"  # after every column of the built-in format
+    logs = np.load(out / "closed_loop.npz")
+    z, laser = logs["platform_pose"][:, 2], logs["laser_height_m"][:, 0]
+    # each reading is the height one sample earlier, with 2 um noise, quantised to 1 um
+    err = laser[2:] - z[1:-1]
+    assert np.max(np.abs(err)) < 6 * 2e-6 + 1e-6 and 0.5e-6 < np.std(err) < 4e-6
+    np.testing.assert_allclose(np.round(laser / 1e-6) * 1e-6, laser, atol=1e-12)
+    run_file = tmp_path / "run.yaml"
+    run_file.write_text("scenario: paper_calibrated\nmaneuver: hold\nduration_s: 0.05\n"
+                        "controller: !HoldStillConfig\n  kp_n_per_m: 2.0e7\n")
+    r = _cli(installed_plugin, "simulate", "--config", str(run_file), "--out", str(tmp_path / "run2"), "--json",
+             "--no-progress")
+    assert r.returncode == 0, r.stderr
+    meta = json.loads((tmp_path / "run2" / "metadata.json").read_text())
+    assert meta["setup"]["controller_config"]["kp_n_per_m"] == 2e7
+    # without the package neither is known
+    r = _cli(tmp_path, "simulate", "--controller", "hold_still", "--out", str(tmp_path / "run3"))
+    assert r.returncode == 2 and "invalid choice: 'hold_still'" in r.stderr

@@ -25,8 +25,9 @@ positive value overrides the derived one.
 
 
 import dataclasses
+import importlib.metadata
 import math
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from antenna_drake.config import validation as v
 from antenna_drake.config.validation import ConfigError
@@ -171,40 +172,127 @@ class CascadeControllerConfig:
 #: The built-in controller configurations. Untagged YAML is the first one.
 ControllerConfigUnion = WorkspaceControllerConfig | CascadeControllerConfig
 
-#: Controller name -> (config class, keyword arguments of its default instance).
-#: Filled by :func:`register_controller_config`; ``pd_legs`` is a law of the workspace config.
-_CONTROLLER_CONFIGS: dict[str, tuple[type, dict]] = {}
+@dataclasses.dataclass(frozen=True)
+class ControllerPlugin:
+    """One controller of the registry: its name, configuration, builder and description.
+
+    ``build(config, context) -> System`` keeps the port contract of
+    :mod:`antenna_drake.control.controllers.base`; the YAML tag of a run file's ``controller:`` section is the
+    config class's name (``!CascadeControllerConfig``); ``defaults`` are the keyword arguments of the default
+    configuration (``pd_legs`` is the workspace configuration with ``law="pd_legs"``).
+    """
+
+    name: str
+    config_class: type
+    build: Any
+    description: str
+    defaults: tuple = ()  # (key, value) pairs
+
+    @property
+    def tag(self) -> str:
+        return self.config_class.__name__
+
+
+#: The one registry of controllers: name -> plugin (built-in first). Read by --controller, run-file tags,
+#: scenario files and the closed loop; filled by :func:`register_controller` and the entry points of the group
+#: ``antenna_drake.controllers`` (loaded at the first look-up).
+CONTROLLERS: dict[str, ControllerPlugin] = {}
+
+#: Entry-point group of controllers outside the package.
+ENTRY_POINT_GROUP = "antenna_drake.controllers"
+
+_BUILT_IN = ("cascade", "inverse_dynamics", "pd_legs")
+_entry_points_loaded = False
+
+
+def register_controller(name: str, config_class: type, build, description: str, **defaults) -> ControllerPlugin:
+    """Register a controller once: its name (``--controller NAME``), config class (a dataclass with ``NAME`` and
+    ``validate()``; its class name is the run file's tag), builder ``build(config, context) -> System`` and a
+    one-line description.
+
+    A name or a tag that is registered already is refused (ValueError), so a plug-in can neither replace a
+    built-in controller nor shadow another plug-in; registering the same controller again changes nothing.
+    """
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"controller name {name!r} must be an identifier (letters, digits, _)")
+    if not dataclasses.is_dataclass(config_class) or not hasattr(config_class, "validate"):
+        raise TypeError(f"controller '{name}': the config class must be a dataclass with validate()")
+    plugin = ControllerPlugin(name, config_class, build, description, tuple(sorted(defaults.items())))
+    old = CONTROLLERS.get(name)
+    if old is not None:
+        if old == plugin:
+            return old
+        if name in _BUILT_IN and old.build is None and old.config_class is config_class and build is not None:
+            CONTROLLERS[name] = dataclasses.replace(old, build=build)  # the control layer adds a built-in's builder
+            return CONTROLLERS[name]
+        raise ValueError(f"controller '{name}' is registered already ({old.config_class.__module__}."
+                         f"{old.tag}): choose another name")
+    clash = [p for p in CONTROLLERS.values() if p.tag == plugin.tag and p.config_class is not config_class]
+    if clash:
+        raise ValueError(f"controller '{name}': the YAML tag !{plugin.tag} is controller '{clash[0].name}''s "
+                         f"already ({clash[0].config_class.__module__}): rename the config class")
+    CONTROLLERS[name] = plugin
+    return plugin
 
 
 def register_controller_config(name: str, config_class: type, **defaults) -> None:
-    """Make ``name`` known to run files and ``--controller`` (called by the control layer's registry)."""
-    if not dataclasses.is_dataclass(config_class) or not hasattr(config_class, "validate"):
-        raise TypeError(f"controller '{name}': the config class must be a dataclass with validate()")
-    _CONTROLLER_CONFIGS[name] = (config_class, dict(defaults))
+    """Old form of :func:`register_controller` without a builder (the control layer adds the built-ins')."""
+    register_controller(name, config_class, None, "", **defaults)
 
 
-register_controller_config("cascade", CascadeControllerConfig)
-register_controller_config("inverse_dynamics", WorkspaceControllerConfig, law="inverse_dynamics")
-register_controller_config("pd_legs", WorkspaceControllerConfig, law="pd_legs")
+# The built-in controllers' configurations (their builders live in the control layer, which adds them:
+# antenna_drake.control.controllers registers the same names with the builder).
+register_controller("cascade", CascadeControllerConfig, None,
+                    "motor servos + inverse-dynamics feed-forward + pointing integral + IFF damping (default)")
+register_controller("inverse_dynamics", WorkspaceControllerConfig, None,
+                    "the paper's workspace inverse-dynamics law (Fig. 11) on the estimated pose", law="inverse_dynamics")
+register_controller("pd_legs", WorkspaceControllerConfig, None, "the same gains as a plain leg PD law (no model)",
+                    law="pd_legs")
+
+
+def load_entry_points() -> None:
+    """Import the controllers of installed packages (entry-point group ``antenna_drake.controllers``), once.
+
+    An entry point names a module whose import registers its controller(s) with :func:`register_controller`,
+    or a function that does when called. A plug-in that fails to load is a ConfigError naming it.
+    """
+    global _entry_points_loaded
+    if _entry_points_loaded:
+        return
+    _entry_points_loaded = True
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+            if callable(obj) and not isinstance(obj, type):
+                obj()
+        except Exception as e:  # noqa: BLE001 - any failure of a plug-in is reported as one line
+            raise ConfigError(f"controller plug-in {ep.name} ({ep.value}, entry point group {ENTRY_POINT_GROUP}) "
+                              f"failed to load: {type(e).__name__}: {e}") from None
+
+
+def registered_controllers() -> dict[str, ControllerPlugin]:
+    """The registry, plug-ins of installed packages included."""
+    load_entry_points()
+    return CONTROLLERS
 
 
 def controller_names() -> list[str]:
     """Every registered controller name (default first)."""
-    return list(_CONTROLLER_CONFIGS)
+    return list(registered_controllers())
 
 
 def default_controller_config(name: str):
     """The default configuration of controller ``name`` (ConfigError listing the names otherwise)."""
     v.choice(name, "controller", controller_names())
-    cls, kw = _CONTROLLER_CONFIGS[name]
-    return cls(**kw)
+    plugin = CONTROLLERS[name]
+    return plugin.config_class(**dict(plugin.defaults))
 
 
 def controller_config_class_by_tag(tag: str):
     """The registered config class whose class name is ``tag`` (YAML ``!Tag``), or None."""
-    for cls, _ in _CONTROLLER_CONFIGS.values():
-        if cls.__name__ == tag:
-            return cls
+    for plugin in registered_controllers().values():
+        if plugin.tag == tag:
+            return plugin.config_class
     return None
 
 

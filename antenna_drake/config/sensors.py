@@ -93,10 +93,13 @@ class SensorsConfig:
     noise: bool = True
     # Seed of every sensor's noise.
     seed: int = 0
+    # Apply each sensor's quantisation step (false: exact readings, the "ideal sensors" of the error budget).
+    quantise: bool = True
 
     def validate(self) -> None:
         self.encoders.validate()
         self.load_cells.validate()
         self.imu.validate()
         v.boolean(self.noise, "sensors.noise")
+        v.boolean(self.quantise, "sensors.quantise")
         v.integer(self.seed, "sensors.seed", 0, 2**63 - 1)

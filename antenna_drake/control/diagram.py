@@ -38,7 +38,8 @@ from antenna_drake.config.sensors import SensorsConfig
 from antenna_drake.control.actuators import add_actuator_drive, selection_matrix
 from antenna_drake.control.controllers import build_controller, make_context
 from antenna_drake.control.controllers.base import COMMAND_PORT
-from antenna_drake.control.sensors import SENSOR_PORTS, SensorSuite
+from antenna_drake.control.sensor_table import sensor_ports
+from antenna_drake.control.sensors import SENSOR_PORTS, SensorSuite  # noqa: F401 (SENSOR_PORTS: its import path)
 from antenna_drake.control.trajectory import TRAJECTORY_PORTS, Maneuver, add_trajectory_source
 from antenna_drake.control.wind import WindConfig, WindLoad
 from antenna_drake.plant import AntennaPlant, build_plant
@@ -276,7 +277,7 @@ class ClosedLoop:
         if not self.exact_state and hasattr(self.controller, "initial_state"):
             u_in = {n: self.trajectory.value(n, root_context) for n in TRAJECTORY_PORTS}
             sctx = self.sensors.GetMyContextFromRoot(root_context)
-            for n in SENSOR_PORTS:
+            for n in sensor_ports():
                 u_in[n] = np.asarray(self.sensors.GetOutputPort(n).Eval(sctx), float)
             cctx = self.controller.GetMyMutableContextFromRoot(root_context)
             self.controller.set_state(cctx, self.controller.initial_state(u_in))
@@ -375,7 +376,7 @@ def build_closed_loop(
         cctx = make_context(ctrl_scenario, model, period, se, scenario.home_pose, sensors, maneuver)
         ctrl = builder.AddSystem(build_controller(ctrl_cfg, cctx))
         command = ctrl.GetOutputPort(COMMAND_PORT)
-        for name in SENSOR_PORTS:
+        for name in sensor_ports():
             if ctrl.HasInputPort(name):
                 builder.Connect(sensor_sys.GetOutputPort(name), ctrl.GetInputPort(name))
     for name in ("desired_pose", "desired_twist", "desired_acceleration"):
@@ -402,7 +403,7 @@ def build_closed_loop(
 
     logged = {"desired_pose": traj.GetOutputPort("desired_pose"), "plant_state": state_port,
               "actuator_force_command": command, "applied_actuator_force": applied_port}
-    logged.update({n: sensor_sys.GetOutputPort(n) for n in SENSOR_PORTS})
+    logged.update({n: sensor_sys.GetOutputPort(n) for n in sensor_ports()})
     if ctrl.HasOutputPort("estimated_pose"):
         logged["estimated_pose"] = ctrl.GetOutputPort("estimated_pose")
     if ctrl.HasOutputPort("saturated"):

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake import kinematics as kin
+from antenna_drake.control.sensor_table import is_built_in, sensors
 from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from antenna_drake.metadata import run_metadata
 
@@ -31,9 +32,8 @@ _LABELS = {
     "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(N)],
     "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(N)],
     "commanded_forces_n": [f"leg{i + 1}_command_n" for i in range(N)],
-    "encoder_leg_lengths_m": [f"leg{i + 1}_encoder_m" for i in range(N)],
-    "load_cell_forces_n": [f"leg{i + 1}_load_cell_n" for i in range(N)],
-    "imu_attitude_rad": ["imu_roll_rad", "imu_pitch_rad"],
+    # the built-in sensors' columns (antenna_drake.control.sensor_table), in the table's order
+    **{s.log: list(s.columns) for s in sensors() if s.columns and is_built_in(s)},
     "estimated_pose": ["x_est_m", "y_est_m", "z_est_m", "roll_est_rad", "pitch_est_rad", "yaw_est_rad"],
     "actuator_speed_m_s": [f"leg{i + 1}_nut_speed_m_s" for i in range(N)],
     "spring_deflection_m": [f"leg{i + 1}_spring_m" for i in range(N)],
@@ -45,9 +45,11 @@ _LABELS = {
 
 
 def csv_columns(logs: dict) -> tuple[list[str], np.ndarray]:
-    """Column names (units in the names) and the (T, columns) table of a run's logs."""
+    """Column names (units in the names) and the (T, columns) table of a run's logs (sensors outside the
+    package last, so that the columns of the built-in ones keep their places)."""
     names, cols = ["time_s"], [logs["time_s"][:, None]]
-    for key, lab in _LABELS.items():
+    plugins = {s.log: list(s.columns) for s in sensors() if s.columns and not is_built_in(s)}
+    for key, lab in {**_LABELS, **plugins}.items():
         if key in logs:
             names += lab
             cols.append(np.reshape(logs[key], (logs["time_s"].shape[0], -1)))

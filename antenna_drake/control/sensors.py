@@ -37,10 +37,12 @@ from pydrake.systems.framework import LeafSystem
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.sensors import SensorsConfig
+from antenna_drake.control.sensor_table import is_built_in, sensor_ports, sensors
 from antenna_drake.rotations import rpy_to_rotation_one
 
-#: Output port name -> size.
-SENSOR_PORTS = {"encoder_leg_lengths": 6, "load_cell_forces": 6, "imu_attitude": 2, "imu_angular_velocity": 3}
+#: Output port name -> size, of every sensor of the table (installed plug-ins included; :func:`sensor_ports` at
+#: the time of the call also has those registered later).
+SENSOR_PORTS = sensor_ports()
 _BLOCK = 1024
 
 
@@ -204,22 +206,22 @@ class SensorSuite(LeafSystem):
         # roll, pitch, yaw of the platform, then its angular velocity (world), in the state [q, v]
         self._i_rate = np.r_[np.asarray(ap.platform_q_index)[3:], nq + np.asarray(ap.platform_v_index)[3:]]
         noise = config.noise
-        enc, lc, imu = config.encoders, config.load_cells, config.imu
-        self._sensors: dict[str, tuple[_SensorTiming, Callable[..., Any], Any, NoiseStream]] = {
-            "encoder_leg_lengths": (enc, self._measure_encoders, enc.resolution_m,
-                                    NoiseStream(config.seed, 1, 6, enc.noise_std_m if noise else 0.0)),
-            "load_cell_forces": (lc, self._measure_load_cells, lc.resolution_n,
-                                 NoiseStream(config.seed, 2, 6, lc.noise_std_n if noise else 0.0)),
-            "imu_attitude": (imu, self._measure_attitude, imu.angle_resolution_rad,
-                             NoiseStream(config.seed, 3, 2, imu.angle_noise_std_rad if noise else 0.0)),
-            "imu_angular_velocity": (imu, self._measure_rate, imu.rate_resolution_rad_s,
-                                     NoiseStream(config.seed, 4, 3, imu.rate_noise_std_rad_s if noise else 0.0)),
-        }
+        # every sensor of the table (antenna_drake.control.sensor_table); the built-in ones measured here
+        own = {"encoder_leg_lengths": self._measure_encoders, "load_cell_forces": self._measure_load_cells,
+               "imu_attitude": self._measure_attitude, "imu_angular_velocity": self._measure_rate}
+        self._sensors: dict[str, tuple[_SensorTiming, Callable[..., Any], Any, NoiseStream]] = {}
+        for spec in sensors():
+            st = spec.settings_in(config)
+            fn = own[spec.port] if is_built_in(spec) else self._plugin_measure(spec)
+            step = getattr(st, spec.resolution) if config.quantise else 0.0
+            self._sensors[spec.port] = (st, fn, step, NoiseStream(config.seed, spec.stream, spec.width,
+                                                                  getattr(st, spec.noise) if noise else 0.0))
+        widths = sensor_ports()
         self._index = {}
         self._channels: dict[str, _Channel] = {}
         by_period: dict[float, list[_Channel]] = {}
         for name, (cfg, fn, step, stream) in self._sensors.items():
-            n = SENSOR_PORTS[name]
+            n = widths[name]
             i = self.DeclareDiscreteState(n * int(cfg.latency_samples))
             self._index[name] = i
             if int(cfg.latency_samples) == 1:  # the state is the output: served by Drake without Python
@@ -236,6 +238,12 @@ class SensorSuite(LeafSystem):
             group.measure_floats = self._float_measure(chans)
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period, 0.0, lambda ctx, ds, group=group: self._update_group(ctx, ds, group))
+
+    def _plugin_measure(self, spec) -> Callable[..., Any]:
+        """The true value of a sensor outside the package: its ``measure(suite, x, context)``."""
+        def measure(x, context):
+            return np.asarray(spec.measure(self, x, context), float)
+        return measure
 
     def _float_measure(self, channels):
         """measure_floats for a group of encoders and load cells of series-elastic legs (else None)."""
@@ -278,6 +286,11 @@ class SensorSuite(LeafSystem):
     @property
     def config(self) -> SensorsConfig:
         return self._config
+
+    @property
+    def plant(self):
+        """The plant the sensors read (:class:`antenna_drake.plant.AntennaPlant`: its state indices)."""
+        return self._ap
 
     # -- true values ----------------------------------------------------------
     def _measure_encoders(self, x, context):

@@ -72,6 +72,7 @@ from antenna_drake.control.model_error import controller_scenario as model_scena
 from antenna_drake.control.model_error import sensor_errors
 from antenna_drake.control.resolved import ResolvedRun, resolve_run, resolved_with
 from antenna_drake.control.results import write_results as _w
+from antenna_drake.control.sensor_table import sensors
 from antenna_drake.control.trajectory import Maneuver, check_maneuver_in_workspace, get_maneuver
 from antenna_drake.parameters import scale_body_masses
 from antenna_drake.pointing import pointing_stats, pose_pointing_errors_rad
@@ -304,8 +305,7 @@ def _collect_logs(cl, ctx) -> dict[str, Any]:
     else:
         limit = sc.legs.force_limit_n
         logs["saturated"] = np.any(np.abs(logs["commanded_forces_n"]) > limit, axis=1).astype(float)
-    for key, name in (("encoder_leg_lengths", "encoder_leg_lengths_m"), ("load_cell_forces", "load_cell_forces_n"),
-                      ("imu_attitude", "imu_attitude_rad"), ("imu_angular_velocity", "imu_angular_velocity_rad_s"),
+    for key, name in (*((s.port, s.log) for s in sensors()),  # every sensor of the table
                       ("estimated_pose", "estimated_pose"), ("wind_wrench", "wind_wrench")):
         if key in raw:
             logs[name] = raw[key].data().T

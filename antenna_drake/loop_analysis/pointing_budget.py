@@ -98,11 +98,8 @@ class BudgetSetup:
 
 
 def ideal_sensors(sensors: SensorsConfig) -> SensorsConfig:
-    """``sensors`` without noise and quantisation (sample periods and latency kept)."""
-    r = dataclasses.replace
-    return r(sensors, noise=False, encoders=r(sensors.encoders, resolution_m=0.0),
-             load_cells=r(sensors.load_cells, resolution_n=0.0),
-             imu=r(sensors.imu, angle_resolution_rad=0.0, rate_resolution_rad_s=0.0))
+    """``sensors`` without noise and quantisation, every sensor of the table (sample periods and latency kept)."""
+    return dataclasses.replace(sensors, noise=False, quantise=False)
 
 
 def derived_gains(scenario, controller, sensors: SensorsConfig | None = None) -> dict:

@@ -21,7 +21,6 @@ Shipped controllers:
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -36,47 +35,39 @@ from antenna_drake.control.controllers.base import (  # noqa: F401  (the contrac
     make_context,
 )
 
-
-@dataclasses.dataclass(frozen=True)
-class ControllerPlugin:
-    name: str
-    config_class: type
-    build: Callable
-    description: str
+#: The one registry (:data:`antenna_drake.config.controllers.CONTROLLERS`) and its entries.
+CONTROLLERS = cfg.CONTROLLERS
+ControllerPlugin = cfg.ControllerPlugin
 
 
-CONTROLLERS: dict[str, ControllerPlugin] = {}
+def register_controller(name: str, config_class: type, build: Callable, description: str, **config_defaults):
+    """Register a controller: ``build(config, context) -> System`` keeping the port contract (one call: the
+    name is then known to ``--controller``, run-file tags and scenario files; see
+    :func:`antenna_drake.config.controllers.register_controller`)."""
+    return cfg.register_controller(name, config_class, build, description, **config_defaults)
 
 
-def register_controller(name: str, config_class: type, build: Callable, description: str, **config_defaults) -> None:
-    """Register a controller: ``build(config, context) -> System`` keeping the port contract."""
-    if not name.isidentifier():
-        raise ValueError(f"controller name {name!r} must be an identifier (letters, digits, _)")
-    cfg.register_controller_config(name, config_class, **config_defaults)
-    CONTROLLERS[name] = ControllerPlugin(name, config_class, build, description)
-
-
-register_controller("cascade", cfg.CascadeControllerConfig, cascade.build,
-                    "motor servos + inverse-dynamics feed-forward + pointing integral + IFF damping (default)")
-register_controller("inverse_dynamics", cfg.WorkspaceControllerConfig, workspace.build,
-                    "the paper's workspace inverse-dynamics law (Fig. 11) on the estimated pose",
-                    law="inverse_dynamics")
-register_controller("pd_legs", cfg.WorkspaceControllerConfig, workspace.build,
-                    "the same gains as a plain leg PD law (no model)", law="pd_legs")
+# The built-in controllers' builders (their names, configurations and descriptions are registered in
+# antenna_drake.config.controllers).
+register_controller("cascade", cfg.CascadeControllerConfig, cascade.build, "")
+register_controller("inverse_dynamics", cfg.WorkspaceControllerConfig, workspace.build, "", law="inverse_dynamics")
+register_controller("pd_legs", cfg.WorkspaceControllerConfig, workspace.build, "", law="pd_legs")
 
 
 def controller_help() -> str:
     """One line per registered controller."""
-    w = max(len(n) for n in CONTROLLERS)
-    return "\n".join(f"  {p.name:<{w}}  {p.description}" for p in CONTROLLERS.values())
+    plugins = cfg.registered_controllers()
+    w = max(len(n) for n in plugins)
+    return "\n".join(f"  {p.name:<{w}}  {p.description}" for p in plugins.values())
 
 
 def build_controller(config: Any, context: ControllerContext):
     """The Drake system of controller ``config`` (a registered config instance)."""
     name = cfg.controller_name_of(config)
-    if name not in CONTROLLERS:
-        raise ConfigError(f"controller '{name}' is not registered (registered: {', '.join(CONTROLLERS)})")
-    plugin = CONTROLLERS[name]
+    plugins = cfg.registered_controllers()
+    if name not in plugins or plugins[name].build is None:
+        raise ConfigError(f"controller '{name}' is not registered (registered: {', '.join(plugins)})")
+    plugin = plugins[name]
     if not isinstance(config, plugin.config_class):
         raise ConfigError(f"controller '{name}': expected a {plugin.config_class.__name__}, got "
                           f"{type(config).__name__}")

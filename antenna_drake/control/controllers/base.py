@@ -45,9 +45,10 @@ from pydrake.systems.framework import LeafSystem
 
 from antenna_drake import kinematics as kin
 from antenna_drake.analysis.modal import home_frequencies_hz
+from antenna_drake.control.sensor_table import sensor_ports
 
 REFERENCE_PORTS = {"desired_pose": 6, "desired_twist": 6, "desired_acceleration": 6}
-SENSOR_PORTS = {"encoder_leg_lengths": 6, "load_cell_forces": 6, "imu_attitude": 2, "imu_angular_velocity": 3}
+SENSOR_PORTS = sensor_ports()  # the table's (antenna_drake.control.sensor_table)
 OPTIONAL_PORTS = {"disturbance_wrench": 6}
 INPUT_PORTS = {**REFERENCE_PORTS, **SENSOR_PORTS, **OPTIONAL_PORTS}
 COMMAND_PORT = "actuator_force_command"
@@ -160,7 +161,8 @@ class SampledController(LeafSystem):
         self.set_name(name)
         self.ctx = context
         self.period_s = float(context.control_period_s)
-        self._inputs = {n: self.DeclareVectorInputPort(n, INPUT_PORTS[n]) for n in self.INPUTS}
+        ports = {**INPUT_PORTS, **sensor_ports()}  # a sensor registered after this module was imported too
+        self._inputs = {n: self.DeclareVectorInputPort(n, ports[n]) for n in self.INPUTS}
         self._connected: list | None = None
         self._connected_ports: dict = {}
         self._xi = self.DeclareDiscreteState(int(self.STATE_SIZE))
