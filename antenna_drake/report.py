@@ -13,7 +13,7 @@ import io
 import math
 from pathlib import Path
 
-from antenna_drake.io import atomic_write_text
+from antenna_drake.outputs.files import atomic_write_text
 from antenna_drake.plots.common import save_png
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.config.scenario import Scenario, layout_joint_positions
-from antenna_drake.io import atomic_write_text
+from antenna_drake.outputs.files import atomic_write_text
 
 PACKAGE_NAME = "antenna_drake"
 DEFAULT_SDF_FILENAME = "antenna_6ups.sdf"

@@ -212,7 +212,7 @@ CLI_CASES = [
     (["simulate", "--out", ""], r"--out: must name a folder \(got an empty string\)"),
     (["simulate", "--out", "{tmp}/fifo"], r"--out .*fifo: exists and is not a folder \(a file, FIFO, socket or device is never replaced, even with --force\)"),
     (["simulate", "--out", "{tmp}/link", "--force"], r"--out .*link: is a symbolic link; antenna-drake writes only real folders"),
-    (["simulate", "--out", "{tmp}/foreign_run", "--force"], r"--out .*foreign_run: was not written by antenna-drake \(it has no \.antenna-drake-output\.json marker\)"),
+    (["simulate", "--out", "{tmp}/foreign_run", "--force"], r"--out .*foreign_run: was not written by antenna-drake \(it has no \.antenna-drake-output\.json marker of its own"),
     (["simulate", "--out", "{tmp}/foreign_run"], r"--out .*foreign_run: folder is not empty; choose another folder or pass --force to overwrite"),
     (["simulate", "--out", "{tmp}/plain/run"], r"--out .*plain/run: .*plain is not a folder"),
     (["simulate", "--out", "/"], r"--out /: is the root folder; give a folder below it"),
@@ -422,7 +422,7 @@ API_CASES = [
     (lambda: _check_run(log_period_s=1e-5, duration_s=3000.0), r"gives 3e\+08 log samples, more than the 4e\+06"),
     (lambda: _parse("base: &b {x: 1}\nc:\n  <<: *b\n  y: 2\n  y: 3\n"), r"test\.yaml: duplicate key 'y' \(line 5\)"),
     (lambda: _parse("a: 0777\n"), r"test\.yaml: '0777' \(line 1\) is a YAML 1\.1 octal number \(= 511\)"),
-    (lambda: __import__("antenna_drake.io").io.check_output_dir("", force=True), r"--out: must name a folder"),
+    (lambda: __import__("antenna_drake.outputs.folders").outputs.folders.check_output_dir("", force=True), r"--out: must name a folder"),
     (_soft_bushing, r"bushing\.force_stiffness_n_per_m = 3e\+07 N/m is too soft: the lowest closure mode .* at least 20 is required"),
     (_near_singular_pose, "Jacobian condition number " + _independent_condition_roll20()
      + r" exceeds the limit 3 \(near-singular pose\)"),
@@ -442,7 +442,10 @@ def test_bad_api_input(call, message):
 
 
 def test_corpus_size():
-    assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) >= 150
+    """The whole bad-input corpus (this file and tests/test_bad_inputs_files.py) holds at least 250 cases."""
+    import test_bad_inputs_files as files
+
+    assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) + len(files.CASES) + len(files.API_CASES) >= 250
 
 
 def test_calibrate_cli_reports_a_bad_fit_with_status_3(tmp_path, capsys):

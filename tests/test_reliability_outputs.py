@@ -8,6 +8,7 @@ moved after the work would fail here.
 import errno
 import json
 import os
+import re
 import signal
 import stat
 import subprocess
@@ -15,7 +16,7 @@ import sys
 
 import pytest
 
-from antenna_drake import io
+from antenna_drake import outputs as io
 from antenna_drake.cli import main
 
 CLI = [sys.executable, "-m", "antenna_drake.cli"]
@@ -156,16 +157,18 @@ def test_a_full_disk_while_simulate_writes_is_one_line_and_nothing_replaced(tmp_
     assert main(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots"]) == 0
     capsys.readouterr()
     before = _tree(tmp_path)
-    real = io.atomic_write_bytes
+    from antenna_drake.outputs import files
 
-    def full(path, data):
+    real = files.atomic_write_bytes
+
+    def full(path, data, **kw):
         if str(path).endswith(".npz"):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
-        return real(path, data)
+        return real(path, data, **kw)
 
     import antenna_drake.control.results as results
 
-    monkeypatch.setattr(io, "atomic_write_bytes", full)
+    monkeypatch.setattr(files, "atomic_write_bytes", full)
     monkeypatch.setattr(results, "atomic_write_bytes", full)  # the writer of the logs holds the name
     code, stdout, err = _run(["simulate", "--out", str(out), "--duration", "0.01", "--no-plots", "--force"], capsys)
     assert code == 2 and stdout == "" and err.count("\n") == 1
@@ -287,3 +290,37 @@ def test_signals_during_an_in_process_call_restore_the_callers_handlers(capsys):
     assert main(["info", "--json"]) == 0
     capsys.readouterr()
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
+@pytest.mark.parametrize("old,new,names", [
+    ("antenna_drake.io", "antenna_drake.outputs.folders", ["staged_output_dir", "check_output_dir"]),
+    ("antenna_drake.io", "antenna_drake.outputs.locks", ["OutputLock", "lock_path"]),
+    ("antenna_drake.io", "antenna_drake.outputs.files", ["atomic_write_text", "atomic_write_bytes"]),
+    ("antenna_drake.io", "antenna_drake.outputs.formats", ["to_json", "finite_data", "atomic_write_json"]),
+    ("antenna_drake.output_folders", "antenna_drake.outputs.folders", ["MARKER", "foreign_entries", "make_parents"]),
+    ("antenna_drake.signals", "antenna_drake.outputs.signals", ["signals_held", "HeldExtensionImports"]),
+    ("antenna_drake.metadata", "antenna_drake.outputs.metadata", ["run_metadata", "package_versions"]),
+])
+def test_old_output_modules_warn_and_give_the_same_objects(old, new, names):
+    import importlib
+
+    o, n = importlib.import_module(old), importlib.import_module(new)
+    for name in names:
+        with pytest.warns(DeprecationWarning, match=rf"^{re.escape(old)}\.{name} is deprecated; use "
+                                                    rf"{re.escape(new)}\.{name} "):
+            got = getattr(o, name)
+        assert got is getattr(n, name), name
+
+
+def test_the_package_imports_no_old_output_module():
+    """Only the shims themselves name the old paths; every package module imports antenna_drake.outputs."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "antenna_drake"
+    shims = {root / "io.py", root / "output_folders.py", root / "signals.py", root / "metadata.py"}
+    old = re.compile(r"^\s*(from antenna_drake(\.io|\.output_folders|\.signals|\.metadata) import|"
+                     r"from antenna_drake import .*\b(io|output_folders|signals|metadata)\b|"
+                     r"import antenna_drake\.(io|output_folders|signals|metadata)\b)", re.M)
+    users = [str(p.relative_to(root)) for p in root.rglob("*.py") if p not in shims and old.search(p.read_text())]
+    assert users == []

@@ -25,7 +25,7 @@ a non-empty ``--out`` is refused without ``--force`` (then replaced as a whole).
   ``interrupted``). A signal before or after the simulation aborts at once
   and writes nothing; ``--out`` keeps its previous contents in every case.
 
-``--out`` is checked before any work (:func:`antenna_drake.io.check_output_dir`):
+``--out`` is checked before any work (:func:`antenna_drake.outputs.folders.check_output_dir`):
 ``--force`` replaces only a folder antenna-drake wrote, and a second run on
 the same ``--out`` while one is running exits 2 naming its PID.
 """
@@ -42,6 +42,7 @@ from antenna_drake.cli.common import (
     add_json_argument,
     add_scenario_argument,
     finite_float,
+    nonempty_text,
     with_empty_platform_note,
 )
 from antenna_drake.cli.pointing_args import POINTING_KEYS, add_frequency_argument, pointing_lines
@@ -54,7 +55,7 @@ from antenna_drake.config.scenario import LEG_MODELS
 from antenna_drake.control.health import SimulationHealthError, SimulationInterrupted, StopRequest, stop_on_signals
 from antenna_drake.control.results import write_animation_html, write_results
 from antenna_drake.control.simulate import simulate_run
-from antenna_drake.io import check_output_dir, dir_has_content, free_sibling, staged_output_dir
+from antenna_drake.outputs.folders import check_output_dir, dir_has_content, free_sibling, staged_output_dir
 from antenna_drake.progress import SimulatedTimeProgress, add_progress_arguments, progress_enabled
 
 #: Exit status of a run stopped by a health check (2 is a usage error, 128 + N a signal N).
@@ -68,7 +69,7 @@ HELP = ("run a closed loop (series-elastic legs, sensors, the cascade controller
 def add_arguments(parser):
     add_scenario_argument(parser)
 
-    parser.add_argument("--config", default=None, metavar="RUN.yaml",
+    parser.add_argument("--config", default=None, metavar="RUN.yaml", type=nonempty_text("--config", "a run file"),
                         help="a run file (scenario, maneuver, controller, wind, sensors, simulator_config, health) "
                              f"or a shipped run's name ({', '.join(shipped_run_names())}); flags override it")
     parser.add_argument("--maneuver", default=None, choices=list(MANEUVERS),

@@ -35,7 +35,9 @@ from antenna_drake.config.run import shipped_run_names
 from antenna_drake.control.health import SimulationHealthError
 from antenna_drake.control.resolved import resolve_run
 from antenna_drake.control.simulate import simulate_run
-from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
+from antenna_drake.outputs.files import atomic_write_text
+from antenna_drake.outputs.folders import staged_output_dir
+from antenna_drake.outputs.formats import atomic_write_json
 from antenna_drake.plots.common import save_png
 from antenna_drake.plots.sizing import plot_sizing
 from antenna_drake.sizing import size_logs, sizing_table, ten_tonne_reading
@@ -116,7 +118,7 @@ def _closed_loop(run, scenario, maneuver, load):
 def run(args) -> CommandResult:
     _check_args(args)
     if args.out is not None:
-        from antenna_drake.io import check_output_dir
+        from antenna_drake.outputs.folders import check_output_dir
 
         check_output_dir(args.out, args.force)  # before any work (again under its lock when writing)
     results = []

@@ -1,7 +1,7 @@
 """Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, plots.
 
 Every file is written atomically into a folder that already exists (normally
-the staging folder of :func:`antenna_drake.io.staged_output_dir`). A result
+the staging folder of :func:`antenna_drake.outputs.folders.staged_output_dir`). A result
 that stopped early (``result.failure``) is marked in every file:
 ``"complete": false`` and ``"failure"`` (condition, time_s, value, limit,
 message) in ``summary.json`` and ``metadata.json``; a first line
@@ -20,8 +20,9 @@ import numpy as np
 
 from antenna_drake import kinematics as kin
 from antenna_drake.control.sensor_table import is_built_in, sensors
-from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-from antenna_drake.metadata import run_metadata
+from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+from antenna_drake.outputs.formats import atomic_write_json
+from antenna_drake.outputs.metadata import run_metadata
 
 N = kin.NUM_LEGS
 _LABELS = {

@@ -21,7 +21,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from antenna_drake import kinematics as kin
-from antenna_drake.calibration import covariance_path
+from antenna_drake.calibration import check_fit_pair, covariance_path
 from antenna_drake.config.scenario import DEFAULT_SCENARIO, load_scenario, resolve_scenario_path, scenario_dir
 from antenna_drake.config.uncertainty import UncertaintyConfig, load_covariance, load_uncertainty
 from antenna_drake.paper import values as pv
@@ -195,8 +195,12 @@ def scenario_covariance(scenario_name_or_path: str | None, config):
         return None, "none"
     if choice:
         return load_covariance(choice), choice
-    path = covariance_path(resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO))
-    return (load_covariance(path), str(path)) if path.is_file() else (None, "none (no covariance file)")
+    scenario_path = resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO)
+    path = covariance_path(scenario_path)
+    if not path.is_file():
+        return None, "none (no covariance file)"
+    check_fit_pair(scenario_path, path)
+    return load_covariance(path), str(path)
 
 
 def config_for_study(config, study_parameters):

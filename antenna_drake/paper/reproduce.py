@@ -14,8 +14,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from antenna_drake.io import atomic_write_json, atomic_write_text, staged_output_dir
-from antenna_drake.metadata import run_metadata
+from antenna_drake.outputs.files import atomic_write_text
+from antenna_drake.outputs.folders import staged_output_dir
+from antenna_drake.outputs.formats import atomic_write_json
+from antenna_drake.outputs.metadata import run_metadata
 from antenna_drake.paper.band_studies import study_control_uncertainty, study_hypotheses, study_uncertainty
 from antenna_drake.paper.sizing_study import study_sizing
 from antenna_drake.paper.studies import (
