@@ -1,62 +1,8 @@
-"""Run metadata: package versions, machine, scenario, seed (for metadata.json files)."""
+"""Old import path of the run metadata: it lives in :mod:`antenna_drake.outputs.metadata` (deprecated, removed in
+the next release)."""
 
-from __future__ import annotations
+from antenna_drake.deprecation import moved, same_names
 
-import datetime
-import platform
-import subprocess
-from importlib import metadata as _md
-from pathlib import Path
-
-
-def package_versions() -> dict:
-    out = {"python": platform.python_version()}
-    for name in ("antenna-drake", "drake", "numpy", "scipy", "matplotlib", "dask", "distributed"):
-        try:
-            out[name] = _md.version(name)
-        except _md.PackageNotFoundError:
-            pass
-    return out
-
-
-def git_revision() -> str | None:
-    """The checkout's commit (with '+dirty' when modified), or None outside git.
-
-    Only a git work tree whose top level holds this package counts: an
-    installed copy inside some other repository (a virtual environment kept
-    in a user's project) has no revision of its own and gives None.
-    """
-    here = Path(__file__).resolve().parent
-    try:
-        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=here, capture_output=True, text=True,
-                             timeout=5, stdin=subprocess.DEVNULL)
-        if top.returncode != 0 or Path(top.stdout.strip()).resolve() != here.parent:
-            return None
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5,
-                             stdin=subprocess.DEVNULL)
-        if rev.returncode != 0:
-            return None
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, timeout=5, stdin=subprocess.DEVNULL).stdout.strip()
-        return rev.stdout.strip() + ("+dirty" if dirty else "")
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
-def run_metadata(scenario=None, seed: int | None = None, extra: dict | None = None) -> dict:
-    """A JSON-ready record of what produced a result."""
-    d = {
-        "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "versions": package_versions(),
-        "git_revision": git_revision(),
-        "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine()},
-        "seed": seed,
-    }
-    if scenario is not None:
-        from antenna_drake.config.scenario import scenario_to_yaml
-
-        d["scenario_name"] = scenario.name
-        d["scenario_yaml"] = scenario_to_yaml(scenario)
-    if extra:
-        d.update(extra)
-    return d
+_NAMES = ["git_revision", "package_versions", "run_metadata"]
+__getattr__ = moved(__name__, same_names("antenna_drake.outputs.metadata", _NAMES))
+__all__ = list(_NAMES)

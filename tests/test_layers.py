@@ -23,12 +23,12 @@ PACKAGE = ROOT / "antenna_drake"
 # path of a figure module, so it sits in the plots layer).
 LAYERS = [
     ("foundation", ["antenna_drake", "antenna_drake.rotations", "antenna_drake.signals", "antenna_drake.deprecation",
-                    "antenna_drake.progress", "antenna_drake.pointing", "antenna_drake.data"]),
+                    "antenna_drake.progress", "antenna_drake.pointing", "antenna_drake.data", "antenna_drake.outputs"]),
     ("kinematics", ["antenna_drake.kinematics", "antenna_drake.io", "antenna_drake.output_folders"]),
     ("config", ["antenna_drake.config", "antenna_drake.scenario", "antenna_drake.runs", "antenna_drake.scenarios"]),
     ("models", ["antenna_drake.closed_form", "antenna_drake.loads", "antenna_drake.parameters", "antenna_drake.motion",
                 "antenna_drake.sdf_model", "antenna_drake.sdf", "antenna_drake.plant", "antenna_drake.drake_dynamics",
-                "antenna_drake.metadata"]),
+                "antenna_drake.metadata", "antenna_drake.outputs.metadata"]),
     ("analysis", ["antenna_drake.analysis", "antenna_drake.calibration"]),
     ("control", ["antenna_drake.control", "antenna_drake.drive_envelope"]),
     ("sweep", ["antenna_drake.sweep", "antenna_drake.workspace_maps"]),
@@ -44,14 +44,11 @@ RANK = {name: i for i, (name, _) in enumerate(LAYERS)}
 
 # Imports that break the layers today, each with what removes it. The test fails on any other break, and on an
 # entry here that no longer breaks anything (then delete it).
-KNOWN_BREAKS = {
-    # simulation code that draws: the figures move to the caller with the outputs layer
-    ("antenna_drake.control.results", "antenna_drake.plots.control"),
-}
+KNOWN_BREAKS: set[tuple[str, str]] = set()
 
 # Modules that load other modules by a name computed at run time (checked otherwise: COMMAND_MODULES are the
 # command modules; the shims' targets are string constants found here like any other).
-DYNAMIC_LOADERS = {"antenna_drake.cli", "antenna_drake.deprecation"}
+DYNAMIC_LOADERS = {"antenna_drake.cli", "antenna_drake.deprecation", "antenna_drake.outputs"}
 
 _MODULE_STRING = re.compile(r"^antenna_drake(\.\w+)+$")
 

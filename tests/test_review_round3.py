@@ -30,7 +30,10 @@ def _copy(run_folder, dest, names=("closed_loop.npz", "metadata.json", "summary.
 
 
 def _one_line_exit_2(capsys, argv, *words):
-    code = main(argv)
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse's own refusals
+        code = e.code
     err = capsys.readouterr().err
     assert code == 2, (code, err)
     assert len(err.strip().splitlines()) == 1 and "internal error" not in err, err

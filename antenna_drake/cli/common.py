@@ -5,15 +5,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
 
 from antenna_drake.calibration import CalibrationError
-from antenna_drake.config.controllers import DEFAULT_CONTROLLER, controller_name_of, default_controller_config
-from antenna_drake.config.plausibility import check_scenario
+from antenna_drake.config.controllers import choose_controller
 from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.validation import ConfigError
-from antenna_drake.io import OutputExistsError, OutputWriteError, to_json
 from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
+from antenna_drake.outputs.errors import InputFileError, OutputExistsError, OutputWriteError
+from antenna_drake.outputs.formats import to_json
 
 
 class UsageError(ValueError):
@@ -24,7 +25,8 @@ def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
 
     # OutputWriteError: --out could not be written after all (a full disk); like write_output_file's UsageError.
-    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError)
+    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError,
+            InputFileError)
 
 
 @dataclasses.dataclass
@@ -36,12 +38,30 @@ class CommandResult:
     exit_code: int = 0
 
 
+def write_stdout(text: str) -> None:
+    """Write ``text`` to stdout completely, or raise BrokenPipeError when its reader went away.
+
+    A pipe's writer can be woken by its reader leaving after part of a large write; Python's buffered
+    stdout then reports the part as written and drops the rest silently. Writing the bytes to the file
+    descriptor in a loop sees the broken pipe (exit status 141 on the command line).
+    """
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a replaced stdout (tests, embedding): its own write
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    sys.stdout.flush()
+    data = memoryview(text.encode(sys.stdout.encoding or "utf-8", errors="replace"))
+    while data:
+        data = data[os.write(fd, data):]
+
+
 def emit(args, result: CommandResult) -> int:
     if getattr(args, "json", False):
-        sys.stdout.write(to_json(result.data) + "\n")
+        write_stdout(to_json(result.data) + "\n")
     else:
-        sys.stdout.write(result.text.rstrip("\n") + "\n")
-    sys.stdout.flush()
+        write_stdout(result.text.rstrip("\n") + "\n")
     return result.exit_code
 
 
@@ -65,6 +85,17 @@ def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout and nothing else")
+
+
+def nonempty_text(name: str, what: str):
+    """An argparse type: text that is not empty or blank (an empty value would silently mean "none")."""
+
+    def parse(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"{name} must name {what}; got an empty string")
+        return text
+
+    return parse
 
 
 def finite_float(name: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open=False, hi_open=False):
@@ -122,18 +153,13 @@ def load_scenario_arg(args):
 
     overrides = getattr(args, "overrides", ())
     check_scenario_overrides(overrides)
-    scenario = load_scenario(args.scenario, overrides)
-    check_scenario(scenario)
-    return scenario
+    return load_scenario(args.scenario, overrides)  # every field checked, the plausibility included
 
 
 def controller_config_for(name: str | None, scenario):
     """The controller a loop analysis uses: the scenario's controller section when --controller is left out or
     names that controller (its settings kept, as simulate does), else ``name``'s defaults (cascade without either)."""
-    own = getattr(scenario, "controller", None)
-    if own is not None and (name is None or controller_name_of(own) == name):
-        return own
-    return default_controller_config(name or DEFAULT_CONTROLLER)
+    return choose_controller(name, getattr(scenario, "controller", None))
 
 
 def empty_platform_note(command: str, scenario) -> str | None:

@@ -8,7 +8,7 @@ Output files
     not write (recognised by ``marker`` at its start), or a place where no
     file can be created (a parent that is a file, an unwritable folder, a
     full disk). :func:`claim_output_file` does the same and then holds the
-    output's lock (:class:`antenna_drake.io.OutputLock`) until the command
+    output's lock (:class:`antenna_drake.outputs.locks.OutputLock`) until the command
     ends (:func:`release_output_claims`, called by ``main``): a second run
     on the same file is refused naming the first one's PID, and temporary
     files a killed run left beside it are removed. :func:`write_output_file`
@@ -37,7 +37,10 @@ from pathlib import Path
 import numpy as np
 
 from antenna_drake.cli.common import UsageError
-from antenna_drake.io import atomic_write_text, finite_data
+from antenna_drake.outputs.files import atomic_write_text, read_regular_prefix
+from antenna_drake.outputs.folders import make_parents, remove_empty_folders
+from antenna_drake.outputs.formats import finite_data
+from antenna_drake.outputs.locks import OutputLock
 
 
 def add_output_file_arguments(parser, metavar: str, help_text: str) -> None:
@@ -78,11 +81,9 @@ def check_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
             raise UsageError(f"--out {path}: file exists; pass --force to replace it")
         if marker is None:
             return _checked_folder(path)
-        try:
-            with open(path, "rb") as f:
-                head = f.read(len(marker.encode()))
-        except OSError as e:
-            raise UsageError(f"--out {path}: cannot be read ({e.strerror})") from None
+        head = read_regular_prefix(path, len(marker.encode()))
+        if head is None:
+            raise UsageError(f"--out {path}: cannot be read as a regular file (never replaced)")
         if head != marker.encode():
             raise UsageError(f"--out {path}: exists and was not written by this command (it does not start with "
                              f"'{marker[:40]}'); --force replaces only such files: remove it yourself")
@@ -118,20 +119,18 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
     Creates the missing parent folders (removed again when the command
     fails) and removes temporary files a killed run left beside the path.
     """
-    from antenna_drake import io
-
     path = check_output_file(path_text, force=force, suffixes=suffixes, marker=marker)
-    created = io.make_parents(Path(os.path.abspath(path)).parent, "--out", path)
+    created = make_parents(Path(os.path.abspath(path)).parent, "--out", path)
     lock = None
     try:
-        lock = io.OutputLock(path)
-        for msg in io.remove_leftovers(path):
+        lock = OutputLock(path)
+        for msg in lock.remove_stale():
             print(f"antenna-drake: note: {msg}", file=sys.stderr, flush=True)
         check_output_file(path_text, force=force, suffixes=suffixes, marker=marker)  # again, under the lock
     except BaseException:
         if lock is not None:
             lock.release()
-        io.remove_empty_folders(created)
+        remove_empty_folders(created)
         raise
     _CLAIMS.append((lock, created, path))
     return path
@@ -139,13 +138,11 @@ def claim_output_file(path_text: str, *, force: bool, suffixes: tuple[str, ...] 
 
 def release_output_claims(failed: bool) -> None:
     """Release every lock of :func:`claim_output_file`; after a failure also remove the folders it created."""
-    from antenna_drake import io
-
     while _CLAIMS:
         lock, created, _ = _CLAIMS.pop()
         lock.release()
         if failed:
-            io.remove_empty_folders(created)
+            remove_empty_folders(created)
 
 
 def write_output_file(path: Path, text: str) -> Path:

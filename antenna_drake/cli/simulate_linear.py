@@ -16,8 +16,10 @@ import numpy as np
 
 from antenna_drake.cli.common import CommandResult, UsageError
 from antenna_drake.control.simulate import pointing_summary, scaled_model_scenario
-from antenna_drake.io import atomic_write_bytes, atomic_write_json, staged_output_dir
 from antenna_drake.loop_analysis.linear_sim import simulate_linear
+from antenna_drake.outputs.files import atomic_write_bytes
+from antenna_drake.outputs.folders import staged_output_dir
+from antenna_drake.outputs.formats import atomic_write_json
 from antenna_drake.pointing import boresight_errors_rad
 from antenna_drake.rotations import pose_error, rpy_equivalent_error, rpy_to_rotation
 

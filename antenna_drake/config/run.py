@@ -69,6 +69,10 @@ def default_simulator_config() -> SimulatorConfig:
                            use_error_control=False)
 
 
+#: Slowest pacing accepted (simulation time per wall-clock time), besides 0 (no pacing).
+MIN_REALTIME_RATE = 0.01
+
+
 @dataclasses.dataclass
 class SimulationConfig:
     """How a closed-loop run is simulated (the scenario and maneuver chosen elsewhere)."""
@@ -150,7 +154,12 @@ class SimulationConfig:
             v.boolean(c.use_error_control, "simulator_config.use_error_control")
             if not (math.isfinite(c.start_time) and c.start_time == 0.0):
                 raise ConfigError(f"simulator_config.start_time = {c.start_time!r} must be 0 (runs start at rest)")
-            v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            rate = v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            if 0.0 < rate < MIN_REALTIME_RATE:  # Drake sleeps in C++ between steps: no signal ends such a run
+                raise ConfigError(f"simulator_config.target_realtime_rate = {rate:g} is outside the allowed values "
+                                  f"0 (as fast as possible) or [{MIN_REALTIME_RATE:g}, 1e+06] (a pace slower than "
+                                  f"{MIN_REALTIME_RATE:g} x real time would sleep too long between steps to be "
+                                  f"interrupted)")
         if self.bushing_stiffness_n_per_m is not None:
             v.in_range(self.bushing_stiffness_n_per_m, "bushing_stiffness_n_per_m", 1e6, 1e13, "N/m")
         if self.leg_model:
@@ -224,8 +233,6 @@ def _split_controller(data: dict, source: str):
     tag = getattr(node, "tag", "")
     cls = controller_config_class_by_tag(tag) if tag else None
     if tag and cls is None:
-        from antenna_drake.config.controllers import controller_names
-
         raise ConfigError(f"{source}: controller: the tag !{tag} names no registered controller "
                           f"(registered: {', '.join(controller_names())})")
     if cls is None:
@@ -279,9 +286,10 @@ def resolve_run_file(path: str | Path) -> Path:
                       f"(shipped: {', '.join(shipped_run_names())})")
 
 
-def load_run_config(path: str | Path, overrides=()) -> RunConfig:
+def load_run_config(path: str | Path, overrides=(), validate: bool = True) -> RunConfig:
     """Load and validate a run file (a path, or a shipped run's name); a relative ``scenario`` path is taken
-    relative to the file."""
+    relative to the file. ``validate=False``: the caller validates the run once it is complete
+    (:func:`antenna_drake.control.resolved.resolve_run`)."""
     p = resolve_run_file(path)
     source = f"run file {p}"
     text = yaml_io.read_config_text(p, "run file")
@@ -300,13 +308,18 @@ def load_run_config(path: str | Path, overrides=()) -> RunConfig:
         cand = p.parent / run.scenario
         if not Path(run.scenario).is_absolute() and cand.exists():
             run.scenario = str(cand)
-    run.validate()
+    if validate:
+        run.validate()
     return run
 
 
 def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     """``run`` with one dotted ``KEY=VALUE`` applied (controller keys into its own section)."""
     parts, value = yaml_io.split_override(item)
+    if parts == ["controller"] and value.strip() in controller_names():  # a controller by name (--controller)
+        name = value.strip()
+        keep = run.controller is not None and controller_name_of(run.controller) == name  # keeps its settings
+        return dataclasses.replace(run, controller=run.controller if keep else default_controller_config(name))
     if parts == ["controller"]:  # the whole section, tagged like the file: controller=!CascadeControllerConfig {...}
         source = f"--set {item}"
         data = yaml_io.parse_mapping(f"controller: {value}" if value else "controller: null", source)
@@ -319,8 +332,6 @@ def apply_run_override(run: RunConfig, item: str) -> RunConfig:
     if parts[0] == "controller" and len(parts) > 1:
         ctrl = run.controller
         if ctrl is None:
-            from antenna_drake.config.controllers import default_controller_config
-
             ctrl = default_controller_config("cascade")
         text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
         return dataclasses.replace(run, controller=yaml_io.load_typed(type(ctrl), text, f"--set {item}",

@@ -40,6 +40,8 @@ import typing
 from pathlib import Path
 
 from antenna_drake.config.validation import ConfigError
+from antenna_drake.outputs.errors import InputFileError
+from antenna_drake.outputs.files import read_input_bytes
 
 #: Largest configuration file read, bytes.
 MAX_CONFIG_BYTES = 1_000_000
@@ -92,11 +94,10 @@ def read_config_text(path: str | Path, what: str = "configuration file",
     """The UTF-8 text of a regular file of at most :data:`MAX_CONFIG_BYTES` bytes."""
     p = Path(path)
     check_regular_file(p, what, MAX_CONFIG_BYTES, error)
-    try:
-        with open(p, "rb") as f:
-            data = f.read(MAX_CONFIG_BYTES + 1)
-    except OSError as e:
-        raise error(f"{what} {p}: cannot be read ({e.strerror or e})") from None
+    try:  # opened non-blocking and checked again: a FIFO put there after the check never blocks
+        data = read_input_bytes(p, f"{what} {p}", MAX_CONFIG_BYTES + 1)
+    except InputFileError as e:
+        raise error(str(e)) from None
     if len(data) > MAX_CONFIG_BYTES:
         raise error(f"{what} {p}: larger than the limit of {MAX_CONFIG_BYTES} bytes")
     return decode_config_bytes(data, f"{what} {p}", error)
@@ -424,6 +425,9 @@ def explain_yaml_error(e: Exception) -> str:
         return f"wrong type: {msg} (every numeric field takes a number in the unit its name ends in)"
     if msg.startswith("Expected a"):
         return f"wrong type: {msg}"
+    if "expected a mapping node, but found scalar" in msg:
+        return ("wrong type: a section was given a single value; a tag names a section's type and needs its "
+                "fields after it, e.g. !CascadeControllerConfig {} for that type's defaults")
     if "object is not iterable" in msg:
         return f"wrong type: a list was expected where a single value was given ({msg})"
     return f"{type(e).__name__}: {msg}"

@@ -33,9 +33,10 @@ from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
 from antenna_drake.config.scenario import scenario_to_yaml
 from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
-from antenna_drake.io import atomic_write_bytes, atomic_write_text, to_json
 from antenna_drake.loop_analysis import loop as lp
 from antenna_drake.loop_analysis.linearization import plant_linearization, wrench_from_force_at
+from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+from antenna_drake.outputs.formats import to_json
 from antenna_drake.plant import build_plant
 
 FORMATS = (".mat", ".npz", ".json")
@@ -284,8 +285,8 @@ def open_loop_model(scenario, X=None, *, actuators: str | None = None, center_of
                     structural_damping_ratio: float = 0.02) -> LinearModel:
     """The plant linearized at the static equilibrium at pose X (default home); see the module docstring.
 
-    ``actuators``: "free" (series-elastic legs, as simulated: the closed-loop bushing compensated in
-    series, the structural damping) or "locked" (the modal model, the scenario's own bushings);
+    ``actuators``: "free" (series-elastic legs, as simulated: the closed-loop bushing, the structural
+    damping; docs/leg_model.md) or "locked" (the modal model, the scenario's own bushings);
     default from ``scenario.leg_model``.
     """
 

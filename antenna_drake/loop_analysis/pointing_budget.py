@@ -98,11 +98,8 @@ class BudgetSetup:
 
 
 def ideal_sensors(sensors: SensorsConfig) -> SensorsConfig:
-    """``sensors`` without noise and quantisation (sample periods and latency kept)."""
-    r = dataclasses.replace
-    return r(sensors, noise=False, encoders=r(sensors.encoders, resolution_m=0.0),
-             load_cells=r(sensors.load_cells, resolution_n=0.0),
-             imu=r(sensors.imu, angle_resolution_rad=0.0, rate_resolution_rad_s=0.0))
+    """``sensors`` without noise and quantisation, every sensor of the table (sample periods and latency kept)."""
+    return dataclasses.replace(sensors, noise=False, quantise=False)
 
 
 def derived_gains(scenario, controller, sensors: SensorsConfig | None = None) -> dict:
@@ -144,7 +141,8 @@ def stiff_variant(scenario, controller, factor: float, sensors: SensorsConfig | 
                          f"choose a smaller factor")
     held = r(c, servo_kp_n_per_m=g["servo_kp_n_per_m"], servo_kv_n_s_per_m=g["servo_kv_n_s_per_m"],
              integral_gain_1_per_s=g["integral_gain_1_per_s"] if c.integral_action else 0.0,
-             iff_tuning=c.iff_tuning * (f1 / f1s) * factor, iff_leak_fraction=c.iff_leak_fraction * f1 / f1s)
+             iff_tuning=c.iff_tuning * (f1 / f1s) * factor, iff_leak_fraction=c.iff_leak_fraction * f1 / f1s,
+             iff_highpass_fraction=c.iff_highpass_fraction * f1 / f1s)
     return stiff, held, factor * closed_loop_bushing_stiffness(scenario)
 
 

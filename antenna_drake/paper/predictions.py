@@ -21,7 +21,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from antenna_drake import kinematics as kin
-from antenna_drake.calibration import covariance_path
+from antenna_drake.calibration import check_fit_pair, covariance_path
 from antenna_drake.config.scenario import DEFAULT_SCENARIO, load_scenario, resolve_scenario_path, scenario_dir
 from antenna_drake.config.uncertainty import UncertaintyConfig, load_covariance, load_uncertainty
 from antenna_drake.paper import values as pv
@@ -147,11 +147,12 @@ def workspace_study() -> Study:
 
 
 def control_study(controller_scenario=None, duration_s: float | None = None) -> Study:
-    """The closed-loop tracking of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
+    """The closed-loop pointing of the paper maneuver (:func:`antenna_drake.uncertainty.metrics.closed_loop_metrics`).
 
-    The plant is each draw; the controller's model ``controller_scenario`` (the
-    nominal scenario, as :func:`predict` sets it: a controller designed for the
-    assumed values flying the uncertain mechanism).
+    The plant is each draw. The controller is designed for ``controller_scenario`` (None, as :func:`predict`
+    sets it: for each drawn mount itself, the mount as built and surveyed) and is told it wrong by the draw's
+    model error (the ``model_error_*`` quantities). A fixed ``controller_scenario`` instead makes every
+    difference between it and the draw a model error too (the assumed geometry's ranges are centimetres).
     """
     metric = ClosedLoopMetric("paper", duration_s, controller_scenario)
     units = {"max_boresight_error_deg": "deg", "max_tracking_error_deg": "deg", "max_position_error_m": "m",
@@ -160,8 +161,11 @@ def control_study(controller_scenario=None, duration_s: float | None = None) -> 
              "max_tracking_error_deg": "the largest roll/pitch/yaw component"}
     entries = [Entry(f"control.{c}", c, units[c], note=notes.get(c, "")) for c in metric.columns]
     return Study("control", "Closed-loop pointing of the paper maneuver", metric, entries, dict(STUDY_PARAMETERS),
-                 notes=["the controller's model error (model_error_* quantities) drawn beside the plant's assumed "
-                        "quantities; joint displacements in the directions of seed 0"])
+                 notes=["the controller is designed for each drawn mount and told it wrong by the drawn model error "
+                        "(model_error_* quantities); joint displacements in the directions of seed 0"
+                        if controller_scenario is None else
+                        "the controller is designed for one fixed mount: every difference of a draw from it is a "
+                        "model error, beside the model_error_* quantities"])
 
 
 def make_study(name: str, **options) -> Study:
@@ -191,8 +195,12 @@ def scenario_covariance(scenario_name_or_path: str | None, config):
         return None, "none"
     if choice:
         return load_covariance(choice), choice
-    path = covariance_path(resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO))
-    return (load_covariance(path), str(path)) if path.is_file() else (None, "none (no covariance file)")
+    scenario_path = resolve_scenario_path(scenario_name_or_path or DEFAULT_SCENARIO)
+    path = covariance_path(scenario_path)
+    if not path.is_file():
+        return None, "none (no covariance file)"
+    check_fit_pair(scenario_path, path)
+    return load_covariance(path), str(path)
 
 
 def config_for_study(config, study_parameters):
@@ -219,7 +227,7 @@ def predict(study: Study | str, scenario_name_or_path: str | None = "paper_calib
 
     scenario = load_scenario(scenario_name_or_path, overrides)
     if isinstance(study, str):
-        st = make_study(study, **({"controller_scenario": scenario} if study == "control" else {}))
+        st = make_study(study)
     else:
         st = study
     cfg = uncertainty if isinstance(uncertainty, UncertaintyConfig) else \

@@ -43,6 +43,9 @@ def plot_tracking_error(result, ax=None):
         a1.plot(t, e[:, i], label=lab)
     if "boresight_error_rad" in logs:  # what the beam sees: the angle between commanded and actual dish axis
         a1.plot(t, np.degrees(logs["boresight_error_rad"]), color="k", lw=1.4, label="boresight")
+    req = result.summary.get("pointing_requirement_deg") if isinstance(result.summary, dict) else None
+    if req is not None and np.isfinite(req):  # the boresight requirement of the run
+        a1.axhline(req, color="k", ls="--", lw=0.8, label=f"requirement {req:.3g} deg")
     a1.set_ylabel("rotation error, deg")
     load = _load(result)
     a1.set_title(f"{result.scenario_name}{', ' + load if load else ''} / {result.maneuver.name}: tracking error "
@@ -95,6 +98,20 @@ def plot_actuator_forces(result, ax=None):
     legend_right(ax)
     ax.grid(True, alpha=0.3)
     return fig
+
+
+def closed_loop_figures(result) -> dict:
+    """The figures of a closed-loop run's folder, {file stem: figure}: ``tracking_error`` and ``actuator_forces``,
+    each with a red note when the run stopped early (``result.failure``). The caller writes them
+    (:func:`antenna_drake.control.results.write_results` ``figures=``); drawing stays out of the simulation."""
+    out = {}
+    for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
+        fig = fn(result)
+        if result.failure is not None:
+            fig.text(0.01, 0.005, f"INCOMPLETE: stopped at t = {result.failure.time_s:.4g} s "
+                                  f"({result.failure.condition})", color="red", fontsize=8, va="bottom")
+        out[name] = fig
+    return out
 
 
 def plot_tracking_errors_side_by_side(results, titles):
