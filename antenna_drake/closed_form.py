@@ -82,7 +82,7 @@ __all__ = ["ClosedFormModel", "LegReactions"]
 
 
 # Samples per block of the vectorised evaluation: small enough for the working
-# arrays (3, block, 6) to stay in cache (measured 1.5-4x faster than one block).
+# arrays (3, block, 6) to stay in the CPU cache.
 _BLOCK = 1024
 
 # Vdot = 0 and the six unit accelerations (task_space_terms_single).

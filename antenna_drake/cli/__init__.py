@@ -147,15 +147,15 @@ def _exit_after_signal(code: int) -> None:
     """End the process with ``code`` itself (every entry-point run, interrupted or not).
 
     After the result is printed the signal handlers stay installed, but CPython's own teardown (modules,
-    pydrake's C++ objects: up to half a second) restores the default handlers first, so a signal then
-    ended the process with -2/-15 and no message; ending here, after the exit functions and a flush, leaves
-    no such window: a signal arriving now gives 128 + N and its one line.
+    pydrake's C++ objects) restores the default handlers first, so a signal then would end the process with
+    -2/-15 and no message; ending here, after the exit functions and a flush, leaves no such window: a signal
+    arriving now gives 128 + N and its one line.
 
-    A SIGINT/SIGTERM that arrives during start-up (0.4-0.7 s into ``python -m antenna_drake.cli`` on a loaded
-    machine, while pydrake is imported) can leave CPython's flag ``_Py_UnhandledKeyboardInterrupt`` set
-    although antenna-drake handled the interruption; CPython then ends the process by re-raising SIGINT
-    (exit -2 instead of 143): seen in 10 of 240 SIGTERMs (the flag found set in a diagnostic pass), none after this exit; also
-    when the signal reached a command's own handler (simulate's), which ends with ``SystemExit(143)``.
+    A SIGINT/SIGTERM that arrives during start-up (while pydrake is imported) can leave CPython's flag
+    ``_Py_UnhandledKeyboardInterrupt`` set although antenna-drake handled the interruption; CPython would then
+    end the process by re-raising SIGINT (exit -2 instead of 143). The same holds when the signal reached a
+    command's own handler (simulate's), which ends with ``SystemExit(143)``; the fault-injection tests
+    (``tests/test_reliability_faults.py``) send signals at random moments and check the status.
     The exit functions still run.
     """
     import atexit

@@ -128,7 +128,7 @@ def add_arguments(parser):
                              "20 ms without the forward-kinematics check (see benchmarks/README.md for what it "
                              "gains and costs)")
     parser.add_argument("--plots", dest="plots", action="store_true", default=None,
-                        help="also write the PNG plots tracking_error.png, actuator_forces.png (about 1 s more; "
+                        help="also write the PNG plots tracking_error.png, actuator_forces.png (matplotlib, slower; "
                              "default: no, or the run file's 'plots')")
     parser.add_argument("--no-plots", dest="plots", action="store_false", help="no PNG plots (the default)")
     add_frequency_argument(parser)

@@ -199,7 +199,7 @@ class RunConfig(SimulationConfig):
     # The controller's model: platform and payload mass and inertia times this (model error), 1 (the same as
     # model_error.payload_mass = model_scale - 1; give one of them).
     model_scale: float = 1.0
-    # Write the PNG plots of the run (tracking error, actuator forces): about 1 s of the process (matplotlib),
+    # Write the PNG plots of the run (tracking error, actuator forces): matplotlib, the slowest part of writing,
     # so only when asked (simulate --plots).
     plots: bool = False
 

@@ -357,7 +357,7 @@ class SensorSuite(LeafSystem):
                 old = context.get_discrete_state(ch.index).get_value()
                 discrete_state.set_value(ch.index, np.concatenate([old[ch.width:], r[a:b]]))
             else:
-                discrete_state.set_value(ch.index, r[a:b])  # copies (about 2 us less than SetFromVector)
+                discrete_state.set_value(ch.index, r[a:b])  # copies, with fewer Python calls than SetFromVector
 
     def _update(self, context, discrete_state, name: str):
         """Sample one sensor now (the events sample every sensor of a rate at once)."""
