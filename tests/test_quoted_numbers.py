@@ -2,7 +2,7 @@
 
 The marker (docs/architecture.md, "Numbers in prose")::
 
-    <!-- value: SOURCE:KEY.PATH -->NUMBER<!-- /value -->
+    <!-- value: <SOURCE>:<ARGUMENT>:<KEY.PATH> -->NUMBER<!-- /value -->
 
 ``SOURCE`` is a key of :data:`SOURCES` with its argument (``modal:paper_k1``), ``KEY.PATH`` a dotted path into
 what it returns (list indices as numbers). The quote must equal the fresh value rounded to the digits written.
