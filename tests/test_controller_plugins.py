@@ -295,3 +295,12 @@ def test_the_example_package_adds_a_controller_and_a_sensor_through_entry_points
     # without the package neither is known
     r = _cli(tmp_path, "simulate", "--controller", "hold_still", "--out", str(tmp_path / "run3"))
     assert r.returncode == 2 and "invalid choice: 'hold_still'" in r.stderr
+
+
+def test_no_shipped_controller_reads_the_ideal_imu():
+    """The IMU ports are an ideal attitude reference (true angles): no pointing figure may depend on them."""
+    from antenna_drake.control.controllers.cascade import CascadeController
+    from antenna_drake.control.controllers.workspace import WorkspaceLawController
+
+    for cls in (CascadeController, WorkspaceLawController):
+        assert not {"imu_attitude", "imu_angular_velocity"} & set(cls.INPUTS), cls

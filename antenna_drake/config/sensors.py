@@ -59,7 +59,9 @@ class LoadCellConfig:
 
 @dataclasses.dataclass
 class ImuConfig:
-    """Dish-mounted inclinometer (roll, pitch from gravity) and rate gyro (angular velocity, world axes)."""
+    """An ideal attitude reference: the dish's true roll and pitch and its true angular velocity (platform frame),
+    with the quantisation and white noise below; not a model of an inclinometer (which reads the specific force,
+    wrong during motion) or of a gyro (bias, drift). No shipped controller reads it (antenna_drake.control.sensors)."""
 
     # Sample period, s.
     sample_period_s: float = 5.0e-3

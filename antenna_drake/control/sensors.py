@@ -9,9 +9,17 @@ output port                size  quantity
 ``encoder_leg_lengths``    6     motor-side leg length (m): home length + nut travel (motor encoders)
 ``load_cell_forces``       6     axial force of each leg spring on its piston (N, positive pushes the
                                  platform away): ``-k q_spring - c qdot_spring``
-``imu_attitude``           2     dish roll and pitch from gravity (rad), an inclinometer
-``imu_angular_velocity``   3     dish angular velocity in the platform frame (rad/s), a rate gyro
+``imu_attitude``           2     dish roll and pitch (rad): the TRUE angles, an ideal attitude reference
+``imu_angular_velocity``   3     dish angular velocity in the platform frame (rad/s): the true rate, an
+                                 ideal rate gyro (no bias, no drift)
 =========================  ====  ===================================================================
+
+The two IMU ports are idealisations, not models of parts: a real inclinometer reads the specific force
+(gravity minus the dish's acceleration), so it is wrong while the dish accelerates, and a real gyro has a
+bias that drifts. No shipped controller reads them (the cascade and the Fig. 11 law estimate the pose from
+the encoders), the error budget has no attitude-sensor term, and no pointing figure depends on them; a
+controller that does read them is fed exact angles plus white noise. Every sensor is one entry of
+:mod:`antenna_drake.control.sensor_table`.
 
 Each reading is ``quantise(true value + noise)`` and appears at the output
 ``latency_samples`` samples after it was taken (a FIFO in the discrete
