@@ -192,3 +192,13 @@ def test_track_tle_that_is_a_fifo_or_a_device_is_refused_without_reading(tmp_pat
         load_tle_file("/dev/null")
     _one_line_exit_2(capsys, ["track", "--tle", str(fifo), "--site", "0,0,0", "--start", "2023-09-05T20:40:00Z",
                               "--out", str(tmp_path / "tr")], "regular file")
+
+
+def test_loop_num_poses_without_a_maneuver_is_refused(capsys):
+    _one_line_exit_2(capsys, ["loop", "--num-poses", "7"], "--num-poses", "--maneuver")
+    _one_line_exit_2(capsys, ["loop", "--workspace-grid", "2", "--num-poses", "7"], "--num-poses")
+
+
+@pytest.mark.parametrize("command", [["size"], ["forces"], ["modal"], ["loop"]])
+def test_force_without_out_is_refused(capsys, command):
+    _one_line_exit_2(capsys, [*command, "--force"], "--force", "--out")

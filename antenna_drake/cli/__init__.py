@@ -182,6 +182,11 @@ def _run(argv: list[str] | None, guard) -> int:
         raise UsageError("standard output is closed; give the command somewhere to write (e.g. >/dev/null)")
     args = make_parser(command_in(argv)).parse_args(argv)
     guard.command = args.command
+    if getattr(args, "force", False) is True and "out" in vars(args) and args.out is None:
+        from antenna_drake.cli.common import UsageError
+
+        raise UsageError("--force replaces an --out that antenna-drake wrote; without --out nothing is written "
+                         "(give --out too, or leave --force out)")
     guard.debug = guard.debug or bool(getattr(args, "debug", False))
     ok = False
     try:

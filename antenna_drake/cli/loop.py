@@ -65,7 +65,7 @@ def add_arguments(parser):
     where.add_argument("--workspace-grid", type=whole_number("--workspace-grid", 2, MAX_GRID), default=None,
                        metavar="N", help=f"analyse on an N x N roll/pitch grid over +-{WORKSPACE_HALF_RANGE_DEG:g} deg "
                                          f"(yaw 0, home position) and report the worst, N in [2, {MAX_GRID}]")
-    parser.add_argument("--num-poses", type=whole_number("--num-poses", 2, MAX_NUM_POSES), default=5,
+    parser.add_argument("--num-poses", type=whole_number("--num-poses", 2, MAX_NUM_POSES), default=None,
                         help=f"poses along --maneuver, [2, {MAX_NUM_POSES}] (default 5)")
     add_output_file_arguments(parser, "FILE.csv", "write the Bode data of the worst leg's loop (and the "
                                                   "disturbance response) as CSV; with --maneuver or "
@@ -101,6 +101,10 @@ def _margin_lines(r: dict, where: str) -> list[str]:
 
 def run(args) -> CommandResult:
     pose_set = args.maneuver is not None or args.workspace_grid is not None
+    if args.num_poses is not None and args.maneuver is None:
+        raise UsageError(f"--num-poses {args.num_poses} counts poses along --maneuver; give --maneuver too (or "
+                         f"leave --num-poses out)")
+    num_poses = 5 if args.num_poses is None else args.num_poses
     out = None if args.out is None else claim_output_file(args.out, force=args.force, suffixes=(".csv",),
                                                           marker=TABLE_MARKER)
     scenario = load_scenario_arg(args)
@@ -113,8 +117,8 @@ def run(args) -> CommandResult:
 
         man = get_maneuver(args.maneuver)
         check_maneuver_in_workspace(scenario.geometry(), man)
-        poses = maneuver_poses(man, scenario.home_pose, args.num_poses)
-        set_info = {"maneuver": args.maneuver, "num_poses": args.num_poses}
+        poses = maneuver_poses(man, scenario.home_pose, num_poses)
+        set_info = {"maneuver": args.maneuver, "num_poses": num_poses}
     elif args.workspace_grid is not None:
         poses = workspace_poses(scenario.home_pose, args.workspace_grid)
         from antenna_drake import kinematics as kin
