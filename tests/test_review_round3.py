@@ -202,3 +202,29 @@ def test_loop_num_poses_without_a_maneuver_is_refused(capsys):
 @pytest.mark.parametrize("command", [["size"], ["forces"], ["modal"], ["loop"]])
 def test_force_without_out_is_refused(capsys, command):
     _one_line_exit_2(capsys, [*command, "--force"], "--force", "--out")
+
+
+@pytest.mark.parametrize("k", ["1", "1000"])
+def test_legs_too_soft_for_their_load_are_refused_by_modal_and_simulate(tmp_path, capsys, k):
+    """Soft legs under compression: the geometric softening -F/L beats k, K has negative eigenvalues (the mount
+    buckles sideways). Independent check: the rigid-loop stiffness matrix's eigenvalues; modal must not print
+    those modes as 0 Hz, and simulate must not fail with an internal error."""
+    import scipy.linalg
+
+    from antenna_drake.analysis.modal import ModalAnalyser
+
+    s = load_scenario("paper_k1", [f"legs.stiffness_n_per_m={k}"])
+    M_r, K_r, *_ = ModalAnalyser(s).rigid_loop_matrices(s.home_pose)
+    assert scipy.linalg.eigh(K_r, M_r, eigvals_only=True).min() < 0  # negative stiffness, computed directly
+    for argv in (["modal", "--set", f"legs.stiffness_n_per_m={k}"],
+                 ["modal", "--method", "rigid_loop", "--set", f"legs.stiffness_n_per_m={k}"],
+                 ["simulate", "--maneuver", "hold", "--duration", "0.01", "--set", f"legs.stiffness_n_per_m={k}",
+                  "--out", str(tmp_path / f"sim{k}")]):
+        _one_line_exit_2(capsys, argv, "legs.stiffness_n_per_m", "statically unstable")
+    assert not (tmp_path / f"sim{k}").exists()
+
+
+def test_legs_stiff_enough_for_their_load_are_analysed(capsys):
+    assert main(["modal", "--set", "legs.stiffness_n_per_m=1e4", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert min(d["frequencies_hz"]) > 1.0

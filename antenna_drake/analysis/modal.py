@@ -85,7 +85,9 @@ class ModalResult:
     M, K, D : model matrices in the model's coordinates (24 x 24 velocity
         coordinates for "linearize", 6 x 6 twist coordinates for "rigid_loop").
     S : (6, n) maps model coordinates to platform twist displacement [dp_C, dtheta].
-    omega_rad_s : (n,) all undamped natural frequencies (rad/s), ascending.
+    omega_rad_s : (n,) all undamped natural frequencies (rad/s), ascending (0 for a negative-stiffness mode).
+    unstable_modes : number of mechanism modes of negative stiffness (statically unstable; see
+        :func:`require_statically_stable`).
     Phi : (n, n) mass-normalised undamped modes (columns), ``Phi^T M Phi = I``.
     A : (2n, 2n) first-order matrix [[0, I], [-M^-1 K, -M^-1 D]] for the physical-damping FRF.
     """
@@ -111,6 +113,8 @@ class ModalResult:
     S: np.ndarray
     omega_rad_s: np.ndarray
     Phi: np.ndarray
+    # Mechanism modes of negative stiffness (K has a negative eigenvalue: the mode diverges; its frequency reads 0).
+    unstable_modes: int = 0
 
     @property
     def A(self) -> np.ndarray:
@@ -319,11 +323,12 @@ class ModalAnalyser:
             frequencies_hz=f_hz[mech], damping_ratios=zeta, mode_shapes=shapes,
             participation=part, labels=labels, closure_frequencies_hz=closure,
             lowest_closure_mode_hz=float(closure[0]) if closure.size else np.nan,
-            separation_ratio=float(closure[0] / f_hz[MOBILITY - 1]) if closure.size else np.inf,
+            separation_ratio=float(closure[0] / f_hz[MOBILITY - 1]) if closure.size and f_hz[MOBILITY - 1] > 0
+            else np.inf,
             equilibrium_residual_n=eq.residual_force,
             equilibrium_residual_acceleration=eq.residual_acceleration,
             actuator_forces_n=eq.actuator_forces_n, leg_forces_n=eq.leg_forces_n,
-            M=M, K=K, D=D, S=S, omega_rad_s=omega, Phi=Phi,
+            M=M, K=K, D=D, S=S, omega_rad_s=omega, Phi=Phi, unstable_modes=_negative_count(w2[mech]),
         )
 
     # -- rigid loop ----------------------------------------------------------
@@ -387,8 +392,29 @@ class ModalAnalyser:
             lowest_closure_mode_hz=np.nan, separation_ratio=np.inf,
             equilibrium_residual_n=residual, equilibrium_residual_acceleration=float(Minv_res),
             actuator_forces_n=f + k * x_leg, leg_forces_n=f,
-            M=M_r, K=K_r, D=D_r, S=np.eye(6), omega_rad_s=omega, Phi=Phi,
+            M=M_r, K=K_r, D=D_r, S=np.eye(6), omega_rad_s=omega, Phi=Phi, unstable_modes=_negative_count(w2),
         )
+
+
+def _negative_count(w2) -> int:
+    """Eigenvalues of K (M-normalised) below zero beyond round-off: modes of negative stiffness."""
+    w2 = np.asarray(w2, float)
+    return int(np.sum(w2 < -1e-9 * max(1.0, float(np.max(np.abs(w2))))))
+
+
+class UnstableMechanismError(ScenarioError):
+    """The mechanism has negative stiffness at a pose: its compressive leg loads soften it more than the legs
+    stiffen it, so it buckles sideways (a mode whose frequency would read 0 Hz)."""
+
+
+def require_statically_stable(result: ModalResult, where: str = "at the pose analysed") -> ModalResult:
+    """``result`` itself, or :class:`UnstableMechanismError` naming the leg stiffness when a mode diverges."""
+    if result.unstable_modes:
+        raise UnstableMechanismError(
+            f"legs.stiffness_n_per_m = {result.leg_stiffness_n_per_m:g} N/m: the mechanism is statically unstable "
+            f"{where} ({result.unstable_modes} of its 6 modes have negative stiffness: the legs' compressive loads "
+            f"soften it more than their axial stiffness stiffens it, so it buckles); give stiffer legs or less load")
+    return result
 
 
 def first_order_matrix(M, K, D) -> np.ndarray:
@@ -459,7 +485,8 @@ def home_frequencies_hz(scenario) -> np.ndarray:
         legs=dataclasses.replace(scenario.legs, damping_n_s_per_m=0.0)))
     f = _HOME_FREQUENCIES.get(key)
     if f is None:
-        f = np.array(modal_analysis(scenario, scenario.home_pose, method="rigid_loop").frequencies_hz, float)
+        r = modal_analysis(scenario, scenario.home_pose, method="rigid_loop")
+        f = np.array(require_statically_stable(r, "at the initial position").frequencies_hz, float)
         if len(_HOME_FREQUENCIES) >= 64:
             _HOME_FREQUENCIES.pop(next(iter(_HOME_FREQUENCIES)))
         _HOME_FREQUENCIES[key] = f

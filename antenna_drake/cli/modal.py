@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from antenna_drake.analysis.defaults import MODAL_DAMPING_RATIO
-from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles
+from antenna_drake.analysis.modal import ModalAnalyser, pose_from_angles, require_statically_stable
 from antenna_drake.cli.common import (
     CommandResult,
     UsageError,
@@ -74,7 +74,7 @@ def analyse_from_args(args):
     an = ModalAnalyser(scenario)
     X = pose_from_angles(an, args.roll_deg, args.pitch_deg)
     try:
-        return an, an.analyse(X, leg_stiffness=args.leg_stiffness, method=args.method)
+        return an, require_statically_stable(an.analyse(X, leg_stiffness=args.leg_stiffness, method=args.method))
     except ValueError as e:
         from antenna_drake.kinematics import WorkspaceError
 
