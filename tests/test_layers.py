@@ -162,7 +162,7 @@ def _below(layer: str) -> list[str]:
 
 
 def test_computation_modules_import_no_matplotlib():
-    computation = [m for m in _below("plots") if m != "antenna_drake.control.results"]  # (the known break above)
+    computation = _below("plots")
     loaded = _loaded_after("".join(f"import {m}\n" for m in computation), ("matplotlib",))
     assert not loaded
 
