@@ -448,6 +448,7 @@ def test_corpus_size():
     assert len(YAML_CASES) + len(CLI_CASES) + len(API_CASES) + len(files.CASES) + len(files.API_CASES) >= 250
 
 
+@pytest.mark.slow
 def test_calibrate_cli_reports_a_bad_fit_with_status_3(tmp_path, capsys):
     """Matching one member of the lateral pair to a higher target cannot fit: exit 3, no --out file."""
     out = tmp_path / "cal.yaml"

@@ -98,6 +98,7 @@ def test_shipped_calibrated_scenario_is_the_fit():
                                rtol=1e-8)
 
 
+@pytest.mark.slow
 def test_calibrate_cli_writes_the_covariance_beside_the_scenario(tmp_path, capsys):
     """calibrate --out writes FILE.yaml and FILE.covariance.yaml; the covariance scales with the stated uncertainty."""
     import json

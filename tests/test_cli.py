@@ -42,6 +42,7 @@ def test_info_text_and_scenario_path(tmp_path, capsys):
     (["info", "--bogus"], "unrecognized arguments"),
     (["nocommand"], "invalid choice"),
 ])
+@pytest.mark.slow
 def test_usage_errors_exit_2_without_traceback(args, message):
     r = run_cli(*args)
     assert r.returncode == 2
@@ -50,6 +51,7 @@ def test_usage_errors_exit_2_without_traceback(args, message):
     assert r.stdout == ""
 
 
+@pytest.mark.slow
 def test_bad_scenario_file_exit_2(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text("base_scenario: paper_k1\nplatform: {mass_kg: -3}\n")

@@ -173,6 +173,7 @@ def test_path_loop_recursion_matches_the_frequency_response(home_loop):
     assert fitted == pytest.approx(pred, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_stationary_std_matches_a_long_realisation(home_loop):
     """The covariance by squared Smith iteration against the sample std of 30 s of white reading errors."""
     std = sensor_error_std(SensorsConfig())
@@ -259,6 +260,7 @@ def test_envelope_table_rows_follow_the_study_order():
     assert rows == [(n, "cascade") for n in names] + [(n, "inverse_dynamics") for n in names]
 
 
+@pytest.mark.slow
 def test_closed_loop_metric_uses_the_design_scenario_for_gains_and_model(calibrated):
     """A controller designed for the nominal mount flying a stiffer drawn mount: gains and model are the design's."""
     from antenna_drake.closed_form import ClosedFormModel

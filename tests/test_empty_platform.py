@@ -17,6 +17,7 @@ def test_note_only_for_an_empty_platform(name, empty):
         assert note.startswith("NOTE:") and "no payload" in note and "paper_calibrated" in note
 
 
+@pytest.mark.slow
 def test_linearize_closed_loop_of_the_default_scenario_says_the_platform_is_empty(tmp_path, capsys):
     assert main(["linearize", "--closed-loop", "--out", str(tmp_path / "a.json")]) == 0
     text = capsys.readouterr().out.rstrip("\n").splitlines()

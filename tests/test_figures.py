@@ -77,6 +77,7 @@ def short_run():
     return simulate_closed_loop(load_scenario("paper_10t"), "paper", SimulationConfig(duration_s=0.3))
 
 
+@pytest.mark.slow
 def test_simulate_figures_are_clean_and_state_load_and_force_limit(short_run):
     import matplotlib.pyplot as plt
 
@@ -93,6 +94,7 @@ def test_simulate_figures_are_clean_and_state_load_and_force_limit(short_run):
         plt.close(fig)
 
 
+@pytest.mark.slow
 def test_bode_phase_is_referenced_at_minus_180():
     import matplotlib.pyplot as plt
 

@@ -88,6 +88,7 @@ def test_the_sweep_lock_never_writes_through_a_link(tmp_path, capsys):
     assert victim.read_text() == VICTIM_TEXT and not (tmp_path / "s.csv").exists()
 
 
+@pytest.mark.slow
 def test_sweep_maps_never_overwrites_a_figure_without_force_nor_one_it_did_not_write(tmp_path, capsys):
     base = ["sweep", "--grid", "roll_deg=-2:2:2", "--grid", "pitch_deg=-2:2:2", "--metrics", "static_forces",
             "--no-progress", "--maps", tmp_path / "maps"]

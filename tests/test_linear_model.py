@@ -94,6 +94,7 @@ def test_poles_equal_modal_eigenvalues(case, locked_models, modal_results):
     assert np.all(p_pc.real < 0)  # the locked mount is asymptotically stable
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES, ids=[f"{n}-roll{r:g}" for n, r in CASES])
 def test_frequency_response_and_dc_gain_equal_frf(case, locked_models, modal_results):
     d, m = locked_models[case], modal_results[case]
@@ -159,6 +160,7 @@ def test_closed_loop_margins_equal_loop(case, tmp_path):
     assert r["gain_margin_db"] in gm_ours and r["phase_margin_deg"] <= ours["phase_margin_deg"]
 
 
+@pytest.mark.slow
 def test_formats_hold_the_same_model(tmp_path):
     paths = {ext: tmp_path / f"m{ext}" for ext in lm.FORMATS}
     for p in paths.values():

@@ -26,6 +26,7 @@ def calibrated_loop():
     return s, cl, ctx, L.discrete_loop(cl, ctx)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_k1", "paper_k2", "paper_calibrated", "paper_10t"])
 def test_default_controller_is_stable_with_margins(name):
     """Issue requirement: stable, gain margin >= 6 dB, phase margin >= 40 deg (worst leg)."""

@@ -69,6 +69,7 @@ def test_loop_break_values():
             parse_loop_break(bad)
 
 
+@pytest.mark.slow
 def test_every_format_holds_the_same_scaled_loop_with_named_states(exported, loop_ref):
     models = {ext: lm.load(exported[ext]) for ext in lm.FORMATS}
     ref = models[".npz"]

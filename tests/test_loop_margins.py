@@ -82,6 +82,7 @@ def test_one_leg_disk_margin_matches_python_control_disk_margins(tilted):
     assert M.disk_margin(M.drive_loop(lp))["alpha"] < a
 
 
+@pytest.mark.slow
 def test_skew_one_unstructured_margin_is_min_singular_value_of_i_plus_l(home, tilted):
     """skew 1, no structure: alpha = min_w sigma_min(I + L), computed here on a dense grid by direct solves."""
     for _, lp, dl in (home, tilted):
@@ -159,6 +160,7 @@ def _substep_growth(lp, delay_s, substeps, n_periods=1500, seed=0):
     return norms[-200:].max() / norms[200:400].max()
 
 
+@pytest.mark.slow
 def test_delay_margin_closing_the_loop_just_below_and_above(home):
     """The loop with the delay margin minus / plus 0.15 ms decays / grows, in the exact model and in a sub-stepped
     simulation of the held, delayed command (delays on a 50 us grid)."""
@@ -206,6 +208,7 @@ def _cli(*args, timeout=900):
                           timeout=timeout)
 
 
+@pytest.mark.slow
 def test_loop_json_reports_the_drive_margins_and_csv_header(tmp_path):
     out = tmp_path / "b.csv"
     r = _cli("--scenario", "paper_calibrated", "--num-frequencies", "20", "--json", "--out", str(out))
@@ -256,6 +259,7 @@ def test_loop_over_maneuver_and_workspace_reports_the_worst_pose(tmp_path):
                                        (("--maneuver", "nosuch"), "--maneuver"),
                                        (("--num-poses", "1"), "--num-poses"),
                                        (("--maneuver", "paper", "--workspace-grid", "3"), "not allowed with")])
+@pytest.mark.slow
 def test_loop_pose_options_refuse_bad_input_in_one_line(args, msg):
     r = _cli(*args, timeout=120)
     assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

@@ -19,6 +19,7 @@ def main(monkeypatch):
     return cli.main
 
 
+@pytest.mark.slow
 def test_predict_json_keys(main, capsys):
     assert main(["predict", "--study", "table2", "--method", "linearized", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -36,6 +37,7 @@ def test_predict_json_keys(main, capsys):
     assert {r["kind"] for r in d["ranking"]} == {"assumed", "calibrated", "study"}
 
 
+@pytest.mark.slow
 def test_predict_montecarlo_on_workers(main, capsys):
     assert main(["predict", "--study", "workspace", "--samples", "12", "--seed", "4", "--workers", "2",
                  "--json"]) == 0

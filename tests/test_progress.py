@@ -160,6 +160,7 @@ def _run_with_stderr_on_a_terminal(argv, timeout_s=120):
     return proc.returncode, out.decode(), got.decode(errors="replace")
 
 
+@pytest.mark.slow
 def test_sweep_bar_on_a_terminal_silent_on_a_pipe_and_with_json(tmp_path, capsys):
     code, out, err = _run_with_stderr_on_a_terminal([*CLI, *SWEEP, "--out", str(tmp_path / "a.csv")])
     assert code == 0, err
@@ -186,6 +187,7 @@ def test_info_accepts_no_progress(capsys):
     assert capsys.readouterr().out.startswith("{")
 
 
+@pytest.mark.slow
 def test_predict_counts_its_evaluations_on_a_terminal():
     code, out, err = _run_with_stderr_on_a_terminal([*CLI, "predict", "--study", "table3", "--method", "montecarlo",
                                                      "--samples", "4"])

@@ -11,6 +11,7 @@ from antenna_drake import kinematics as kin
 PROPERTY_SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
+@pytest.mark.slow
 @PROPERTY_SETTINGS
 @given(data=st.data())
 def test_forward_inverts_inverse_on_random_geometries(data):

@@ -200,6 +200,7 @@ def test_file_outputs_refused_before_any_work(tmp_path, capsys, no_work, command
     assert _tree(tmp_path) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", list(FILE_COMMANDS))
 def test_file_outputs_force_replaces_only_their_own_file(tmp_path, capsys, command):
     argv, suffix = FILE_COMMANDS[command]
@@ -329,6 +330,7 @@ def test_the_package_imports_no_old_output_module():
 # ----------------------------------------------------------------------
 # Outputs that belong together
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_fit_without_full_rank_removes_the_previous_covariance_and_predict_reads_the_pair(tmp_path, capsys):
     """calibrate --force: the covariance is replaced or removed with its fit, never left from another fit."""
     from antenna_drake.calibration import CalibrationError, check_fit_pair, fit_id

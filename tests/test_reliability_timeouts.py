@@ -75,6 +75,7 @@ def test_a_scheduler_that_accepts_and_never_answers_meets_timeout_s(silent, tmp_
     assert not (tmp_path / "s.csv").exists() and not (tmp_path / ".s.csv.lock").exists()
 
 
+@pytest.mark.slow
 def test_the_connection_itself_is_bounded(silent):
     """The library call: dask_client.connect returns within the timeout against a silent address."""
     import distributed  # noqa: F401 - imported before the clock starts (seconds on a loaded machine)
@@ -165,6 +166,7 @@ def test_a_signal_just_after_the_result_was_printed_gives_its_status_and_one_lin
     assert seen <= {0, 128 + sig}
 
 
+@pytest.mark.slow
 def test_a_reader_that_leaves_early_gives_141_and_no_traceback():
     """A 600 kB --json into `head -c 10`: Python's buffered stdout dropped the rest silently (exit 0)."""
     cmd = " ".join(CLI) + " frf --direction x --num-frequencies 8000 --json | head -c 10 > /dev/null; " \
@@ -174,6 +176,7 @@ def test_a_reader_that_leaves_early_gives_141_and_no_traceback():
     assert "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr
 
 
+@pytest.mark.slow
 def test_stdout_is_written_completely_when_the_reader_stays():
     r = subprocess.run(CLI + ["frf", "--direction", "x", "--num-frequencies", "8000", "--json"], capture_output=True,
                        timeout=300)

@@ -14,6 +14,7 @@ def run_cli(*args, cwd=None, **kw):
                           cwd=cwd, **kw)
 
 
+@pytest.mark.slow
 def test_loop_csv_cells_are_plain_numbers(tmp_path, capsys):
     out = tmp_path / "bode.csv"
     assert main(["loop", "--num-frequencies", "3", "--out", str(out)]) == 0
@@ -27,6 +28,7 @@ def test_loop_csv_cells_are_plain_numbers(tmp_path, capsys):
     assert float(rows[1][0]) == 0.01
 
 
+@pytest.mark.slow
 def test_linearize_controller_without_closed_loop_is_refused(tmp_path):
     out = tmp_path / "m.npz"
     r = run_cli("linearize", "--controller", "pd_legs", "--out", str(out))
@@ -74,6 +76,7 @@ def test_run_yaml_keeps_a_shipped_scenario_name(tmp_path, capsys):
     assert "\nscenario: paper_calibrated\n" in json.loads((out / "metadata.json").read_text())["run_config_yaml"]
 
 
+@pytest.mark.slow
 def test_set_controller_typo_names_the_key_as_given(tmp_path):
     out = tmp_path / "o"
     r = run_cli("simulate", "--config", "hold_wind20", "--duration", "0.01", "--out", str(out),
@@ -84,6 +87,7 @@ def test_set_controller_typo_names_the_key_as_given(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_closed_stdout_is_a_usage_error_before_any_work(tmp_path):
     out = tmp_path / "o"
     r = subprocess.run(["sh", "-c", 'exec 1>&-; exec "$0" "$@"', sys.executable, "-m", "antenna_drake.cli",
@@ -117,6 +121,7 @@ def test_controller_flag_naming_the_run_files_controller_keeps_its_settings(tmp_
     assert "  integral_action: false\n" in run_yaml and "# controller name: cascade" in run_yaml
 
 
+@pytest.mark.slow
 def test_untagged_controller_section_says_how_to_tag_it(tmp_path):
     run = tmp_path / "run.yaml"
     run.write_text("maneuver: hold\nduration_s: 0.01\ncontroller: {pointing_bandwidth_fraction: 0.05}\n")
@@ -144,6 +149,7 @@ def test_exact_state_with_the_cascade_controller_is_refused(tmp_path, capsys):
     assert msg in capsys.readouterr().err and not out.exists()
 
 
+@pytest.mark.slow
 def test_predict_samples_with_the_linearised_method_is_refused():
     r = run_cli("predict", "--study", "table3", "--method", "linearized", "--samples", "10")
     assert r.returncode == 2 and r.stdout == "" and r.stderr.count("\n") == 1
@@ -181,6 +187,7 @@ def test_seed_without_wind_is_refused_and_seeds_a_wind_made_by_set(tmp_path, cap
     assert json.loads((out / "metadata.json").read_text())["seeds"]["wind"] == 3
 
 
+@pytest.mark.slow
 def test_loop_and_linearize_use_the_scenarios_controller_section(tmp_path, capsys):
     import json
 
@@ -225,6 +232,7 @@ def test_set_the_whole_controller_section_with_a_tag(tmp_path, capsys):
     assert not bad.exists()
 
 
+@pytest.mark.slow
 def test_loop_set_controller_field_tunes_the_default_cascade_controller(capsys):
     import json
 

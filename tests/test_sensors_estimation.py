@@ -158,6 +158,7 @@ def test_batched_leg_reference_equals_the_single_pose_path(geometry):
     assert np.max(np.abs(ldot)) > 1e-2  # the maneuver moves the legs (the comparison is not of zeros)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("latency", [1, 3])
 def test_fused_rate_groups_give_the_per_channel_readings(se_plant, latency):
     """The events sample each rate's channels together; every reading equals the per-channel path's, bit for bit."""

@@ -163,6 +163,7 @@ def test_cli_simulate_writes_logs_and_refuses_non_empty_folder(tmp_path, capsys)
     assert "not empty" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_metadata_run_yaml_reruns_the_same_run(tmp_path, capsys):
     """metadata.json records the resolved run as YAML; simulate --config of it gives identical logs."""
     from antenna_drake.cli import main

@@ -313,6 +313,7 @@ def test_modal_metric_frequencies_scale_with_sqrt_of_leg_stiffness_without_gravi
 # ----------------------------------------------------------------------
 # Workspace maps
 # ----------------------------------------------------------------------
+@pytest.mark.slow
 def test_workspace_maps_place_values_on_the_grid_and_show_the_mirror_symmetry(tmp_path, scenario_k1):
     from antenna_drake import workspace_maps as wm
 

@@ -185,6 +185,7 @@ def _certificates(folder: Path) -> dict:
     return {k: str(folder / v) for k, v in (("ca", "ca.pem"), ("cert", "node.pem"), ("key", "node.key"))}
 
 
+@pytest.mark.slow
 def test_a_tls_scheduler_with_generated_certificates(tmp_path, scenario_k1, capsys):
     from distributed import LocalCluster
     from distributed.security import Security
