@@ -124,10 +124,14 @@ def test_stiff_variant_holds_the_nominal_gains(calibrated):
 
 @pytest.mark.slow
 def test_steady_wind_error_scales_with_v_squared_in_simulation(calibrated):
-    """Without integral action a steady wind leaves an offset: simulated at 10 and 20 m/s, ratio 4, as predicted."""
+    """Without integral action a steady wind leaves an offset: simulated at 10 and 20 m/s, ratio 4, as predicted.
+
+    Sensors without quantisation (the offset is a fraction of a micron at the legs, a few encoder steps) and no
+    Coulomb friction (its stiction holds a part of so small an offset): the linear loop's steady state."""
     p_only = CascadeControllerConfig(integral_action=False)
-    specs = [RunSpec(f"v{v:g}", calibrated, SimulationConfig(duration_s=3.0, controller=p_only, wind=WindConfig(
-        mean_speed_m_s=v, turbulence_intensity=0.0)), None, "hold") for v in (10.0, 20.0)]
+    specs = [RunSpec(f"v{v:g}", calibrated, SimulationConfig(
+        duration_s=3.0, controller=p_only, sensors=ideal_sensors(SensorsConfig()), coulomb_friction=False,
+        wind=WindConfig(mean_speed_m_s=v, turbulence_intensity=0.0)), None, "hold") for v in (10.0, 20.0)]
     r = run_all(specs)
     final = {v: r[f"v{v:g}"].summary["final_tracking_error_deg"] for v in (10.0, 20.0)}
     assert final[20.0] / final[10.0] == pytest.approx(4.0, rel=0.02)  # dynamic pressure
