@@ -209,7 +209,9 @@ def _check_plant(command, rel, kind, force, tool_files, capsys):
         assert code in (0, 2), (command, rel, kind, force, code, err)
         assert victim.read_text() == VICTIM_TEXT, (command, rel, kind)
         after = _snapshot(d)
-        assert _under(after, target) == planted, (command, rel, kind, force, err)
+        assert {k: after.get(k) for k in planted} == planted, (command, rel, kind, force, err)
+        if rel != "maps":  # --maps FOLDER names a folder to write a new figure into; no other planted folder grows
+            assert _under(after, target) == planted, (command, rel, kind, force, err)
         assert victim.stat().st_nlink == (2 if kind == "hard_link" else 1)
     finally:
         shutil.rmtree(d, ignore_errors=True)
@@ -228,7 +230,7 @@ CASES = [(c, rel) for c, (_, rels) in COMMANDS.items() for rel in rels]
 
 
 @pytest.mark.slow
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(case=st.sampled_from(CASES), kind=st.sampled_from(PLANTS), force=st.booleans())
 def test_nothing_planted_at_any_path_of_any_command_is_changed(tool_files, capsys, case, kind, force):
     _check_plant(case[0], case[1], kind, force, tool_files, capsys)
