@@ -199,7 +199,7 @@ class RunConfig(SimulationConfig):
     # The controller's model: platform and payload mass and inertia times this (model error), 1 (the same as
     # model_error.payload_mass = model_scale - 1; give one of them).
     model_scale: float = 1.0
-    # Write the PNG plots of the run (tracking error, actuator forces): about 1 s of the process (matplotlib),
+    # Write the PNG plots of the run (tracking error, actuator forces): matplotlib, the slowest part of writing,
     # so only when asked (simulate --plots).
     plots: bool = False
 
@@ -275,6 +275,9 @@ def resolve_run_file(path: str | Path) -> Path:
     """``path`` itself, or the shipped run file of that name when ``path`` is a bare name that is not a file."""
     p = Path(path)
     text = str(path)
+    if not text.strip():
+        raise ConfigError(f"run file {text!r} (--config): give a run file or a shipped run's name "
+                          f"({', '.join(shipped_run_names())})")
     if p.suffix or "/" in text or p.exists():
         return p
     if text in shipped_run_names():
