@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import sys
 
 from antenna_drake.calibration import CalibrationError
 from antenna_drake.config.controllers import choose_controller
 from antenna_drake.config.scenario import load_scenario
 from antenna_drake.config.validation import ConfigError
-from antenna_drake.io import OutputExistsError, OutputWriteError, to_json
 from antenna_drake.kinematics import ForwardKinematicsError, WorkspaceError
+from antenna_drake.outputs.errors import InputFileError, OutputExistsError, OutputWriteError
+from antenna_drake.outputs.formats import to_json
 
 
 class UsageError(ValueError):
@@ -23,7 +25,8 @@ def usage_error_types() -> tuple:
     """Exceptions that mean 'the user asked for something invalid' (exit 2)."""
 
     # OutputWriteError: --out could not be written after all (a full disk); like write_output_file's UsageError.
-    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError)
+    return (ConfigError, WorkspaceError, ForwardKinematicsError, OutputExistsError, OutputWriteError, CalibrationError,
+            InputFileError)
 
 
 @dataclasses.dataclass
@@ -35,12 +38,30 @@ class CommandResult:
     exit_code: int = 0
 
 
+def write_stdout(text: str) -> None:
+    """Write ``text`` to stdout completely, or raise BrokenPipeError when its reader went away.
+
+    A pipe's writer can be woken by its reader leaving after part of a large write; Python's buffered
+    stdout then reports the part as written and drops the rest silently. Writing the bytes to the file
+    descriptor in a loop sees the broken pipe (exit status 141 on the command line).
+    """
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a replaced stdout (tests, embedding): its own write
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return
+    sys.stdout.flush()
+    data = memoryview(text.encode(sys.stdout.encoding or "utf-8", errors="replace"))
+    while data:
+        data = data[os.write(fd, data):]
+
+
 def emit(args, result: CommandResult) -> int:
     if getattr(args, "json", False):
-        sys.stdout.write(to_json(result.data) + "\n")
+        write_stdout(to_json(result.data) + "\n")
     else:
-        sys.stdout.write(result.text.rstrip("\n") + "\n")
-    sys.stdout.flush()
+        write_stdout(result.text.rstrip("\n") + "\n")
     return result.exit_code
 
 
@@ -64,6 +85,17 @@ def add_scenario_argument(parser: argparse.ArgumentParser) -> None:
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout and nothing else")
+
+
+def nonempty_text(name: str, what: str):
+    """An argparse type: text that is not empty or blank (an empty value would silently mean "none")."""
+
+    def parse(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"{name} must name {what}; got an empty string")
+        return text
+
+    return parse
 
 
 def finite_float(name: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open=False, hi_open=False):

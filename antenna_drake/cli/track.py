@@ -29,12 +29,12 @@ from antenna_drake.cli.pointing_args import add_frequency_argument
 from antenna_drake.config.antenna import pointing_requirement
 from antenna_drake.config.run import SimulationConfig
 from antenna_drake.config.wind import WindConfig
-from antenna_drake.io import check_output_dir, staged_output_dir
-from antenna_drake.metadata import run_metadata
 from antenna_drake.orbits.passes import NEXT_PASS_SEARCH_S, find_passes, next_pass
 from antenna_drake.orbits.tle import TleError, check_epoch_age, load_tle_file
 from antenna_drake.orbits.topocentric import Site, parse_utc
 from antenna_drake.orbits.tracking import TrackSetup, fly, pass_track, path_of
+from antenna_drake.outputs.folders import check_output_dir, staged_output_dir
+from antenna_drake.outputs.metadata import run_metadata
 from antenna_drake.progress import SimulatedTimeProgress, progress_enabled
 
 NAME = "track"

@@ -69,6 +69,10 @@ def default_simulator_config() -> SimulatorConfig:
                            use_error_control=False)
 
 
+#: Slowest pacing accepted (simulation time per wall-clock time), besides 0 (no pacing).
+MIN_REALTIME_RATE = 0.01
+
+
 @dataclasses.dataclass
 class SimulationConfig:
     """How a closed-loop run is simulated (the scenario and maneuver chosen elsewhere)."""
@@ -150,7 +154,12 @@ class SimulationConfig:
             v.boolean(c.use_error_control, "simulator_config.use_error_control")
             if not (math.isfinite(c.start_time) and c.start_time == 0.0):
                 raise ConfigError(f"simulator_config.start_time = {c.start_time!r} must be 0 (runs start at rest)")
-            v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            rate = v.in_range(c.target_realtime_rate, "simulator_config.target_realtime_rate", 0.0, 1e6)
+            if 0.0 < rate < MIN_REALTIME_RATE:  # Drake sleeps in C++ between steps: no signal ends such a run
+                raise ConfigError(f"simulator_config.target_realtime_rate = {rate:g} is outside the allowed values "
+                                  f"0 (as fast as possible) or [{MIN_REALTIME_RATE:g}, 1e+06] (a pace slower than "
+                                  f"{MIN_REALTIME_RATE:g} x real time would sleep too long between steps to be "
+                                  f"interrupted)")
         if self.bushing_stiffness_n_per_m is not None:
             v.in_range(self.bushing_stiffness_n_per_m, "bushing_stiffness_n_per_m", 1e6, 1e13, "N/m")
         if self.leg_model:
@@ -190,7 +199,7 @@ class RunConfig(SimulationConfig):
     # The controller's model: platform and payload mass and inertia times this (model error), 1 (the same as
     # model_error.payload_mass = model_scale - 1; give one of them).
     model_scale: float = 1.0
-    # Write the PNG plots of the run (tracking error, actuator forces): about 1 s of the process (matplotlib),
+    # Write the PNG plots of the run (tracking error, actuator forces): matplotlib, the slowest part of writing,
     # so only when asked (simulate --plots).
     plots: bool = False
 
@@ -266,6 +275,9 @@ def resolve_run_file(path: str | Path) -> Path:
     """``path`` itself, or the shipped run file of that name when ``path`` is a bare name that is not a file."""
     p = Path(path)
     text = str(path)
+    if not text.strip():
+        raise ConfigError(f"run file {text!r} (--config): give a run file or a shipped run's name "
+                          f"({', '.join(shipped_run_names())})")
     if p.suffix or "/" in text or p.exists():
         return p
     if text in shipped_run_names():

@@ -59,7 +59,9 @@ class LoadCellConfig:
 
 @dataclasses.dataclass
 class ImuConfig:
-    """Dish-mounted inclinometer (roll, pitch from gravity) and rate gyro (angular velocity, world axes)."""
+    """An ideal attitude reference: the dish's true roll and pitch and its true angular velocity (platform frame),
+    with the quantisation and white noise below; not a model of an inclinometer (which reads the specific force,
+    wrong during motion) or of a gyro (bias, drift). No shipped controller reads it (antenna_drake.control.sensors)."""
 
     # Sample period, s.
     sample_period_s: float = 5.0e-3
@@ -93,10 +95,13 @@ class SensorsConfig:
     noise: bool = True
     # Seed of every sensor's noise.
     seed: int = 0
+    # Apply each sensor's quantisation step (false: exact readings, the "ideal sensors" of the error budget).
+    quantise: bool = True
 
     def validate(self) -> None:
         self.encoders.validate()
         self.load_cells.validate()
         self.imu.validate()
         v.boolean(self.noise, "sensors.noise")
+        v.boolean(self.quantise, "sensors.quantise")
         v.integer(self.seed, "sensors.seed", 0, 2**63 - 1)

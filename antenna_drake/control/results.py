@@ -1,26 +1,29 @@
-"""Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, plots.
+"""Writing a closed-loop run to files (apart from the simulation): npz, csv, metadata, summary, figures.
 
 Every file is written atomically into a folder that already exists (normally
-the staging folder of :func:`antenna_drake.io.staged_output_dir`). A result
+the staging folder of :func:`antenna_drake.outputs.folders.staged_output_dir`). A result
 that stopped early (``result.failure``) is marked in every file:
 ``"complete": false`` and ``"failure"`` (condition, time_s, value, limit,
 message) in ``summary.json`` and ``metadata.json``; a first line
 ``# INCOMPLETE: <message>`` in ``closed_loop.csv`` (before the column names);
 ``complete = False`` in ``closed_loop.npz``; a file ``INCOMPLETE.txt``; a red
-note on the plots.
+note on the figures (drawn by the caller: :func:`antenna_drake.plots.control.closed_loop_figures`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import io
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from antenna_drake import kinematics as kin
-from antenna_drake.io import atomic_write_bytes, atomic_write_json, atomic_write_text
-from antenna_drake.metadata import run_metadata
+from antenna_drake.control.sensor_table import is_built_in, sensors
+from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+from antenna_drake.outputs.formats import atomic_write_json
+from antenna_drake.outputs.metadata import run_metadata
 
 N = kin.NUM_LEGS
 _LABELS = {
@@ -31,9 +34,8 @@ _LABELS = {
     "leg_lengths_m": [f"leg{i + 1}_length_m" for i in range(N)],
     "actuator_forces_n": [f"leg{i + 1}_force_n" for i in range(N)],
     "commanded_forces_n": [f"leg{i + 1}_command_n" for i in range(N)],
-    "encoder_leg_lengths_m": [f"leg{i + 1}_encoder_m" for i in range(N)],
-    "load_cell_forces_n": [f"leg{i + 1}_load_cell_n" for i in range(N)],
-    "imu_attitude_rad": ["imu_roll_rad", "imu_pitch_rad"],
+    # the built-in sensors' columns (antenna_drake.control.sensor_table), in the table's order
+    **{s.log: list(s.columns) for s in sensors() if s.columns and is_built_in(s)},
     "estimated_pose": ["x_est_m", "y_est_m", "z_est_m", "roll_est_rad", "pitch_est_rad", "yaw_est_rad"],
     "actuator_speed_m_s": [f"leg{i + 1}_nut_speed_m_s" for i in range(N)],
     "spring_deflection_m": [f"leg{i + 1}_spring_m" for i in range(N)],
@@ -45,9 +47,11 @@ _LABELS = {
 
 
 def csv_columns(logs: dict) -> tuple[list[str], np.ndarray]:
-    """Column names (units in the names) and the (T, columns) table of a run's logs."""
+    """Column names (units in the names) and the (T, columns) table of a run's logs (sensors outside the
+    package last, so that the columns of the built-in ones keep their places)."""
     names, cols = ["time_s"], [logs["time_s"][:, None]]
-    for key, lab in _LABELS.items():
+    plugins = {s.log: list(s.columns) for s in sensors() if s.columns and not is_built_in(s)}
+    for key, lab in {**_LABELS, **plugins}.items():
         if key in logs:
             names += lab
             cols.append(np.reshape(logs[key], (logs["time_s"].shape[0], -1)))
@@ -88,11 +92,14 @@ def _png(fig) -> bytes:
 
 
 def write_results(result, out_dir, scenario, extra_metadata: dict | None = None, plots: bool = True,
-                  run_yaml: str | None = None) -> dict:
-    """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` (and plots).
+                  run_yaml: str | None = None, figures: dict | None = None) -> dict:
+    """Write ``closed_loop.npz``, ``closed_loop.csv``, ``metadata.json``, ``summary.json`` (and the figures).
 
     ``run_yaml``: the fully resolved run configuration (``metadata.json`` key
-    ``run_config_yaml``; ``simulate --config`` of it reruns the run). Returns
+    ``run_config_yaml``; ``simulate --config`` of it reruns the run).
+    ``figures``: {file stem: matplotlib figure} drawn by the caller (e.g.
+    :func:`antenna_drake.plots.control.closed_loop_figures`), written as
+    ``STEM.png`` when ``plots`` is true; this module draws nothing. Returns
     {file kind: path}.
     """
 
@@ -139,15 +146,12 @@ def write_results(result, out_dir, scenario, extra_metadata: dict | None = None,
         files["incomplete"] = atomic_write_text(
             out / "INCOMPLETE.txt", f"This run is INCOMPLETE: it stopped at t = {failure.time_s:.6g} s "
                                     f"(condition {failure.condition}).\n{failure.message}\n")
-    if plots:
-        from antenna_drake.plots.control import plot_actuator_forces, plot_tracking_error
-
-        for name, fn in (("tracking_error", plot_tracking_error), ("actuator_forces", plot_actuator_forces)):
-            fig = fn(result)
-            if failure is not None:
-                fig.text(0.01, 0.005, f"INCOMPLETE: stopped at t = {failure.time_s:.4g} s ({failure.condition})",
-                         color="red", fontsize=8, va="bottom")
-            files[name] = atomic_write_bytes(out / f"{name}.png", _png(fig))
+    if plots and figures is None:
+        warnings.warn("antenna_drake.control.results.write_results draws no figures any more; pass figures="
+                      "antenna_drake.plots.control.closed_loop_figures(result) (or plots=False)", DeprecationWarning,
+                      stacklevel=2)
+    for name, fig in (figures or {}).items() if plots else ():
+        files[name] = atomic_write_bytes(out / f"{name}.png", _png(fig))
     return {k: str(v) for k, v in files.items()}
 
 

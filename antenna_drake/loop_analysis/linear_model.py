@@ -33,9 +33,10 @@ from antenna_drake import kinematics as kin
 from antenna_drake.analysis import equilibrium as eqm
 from antenna_drake.config.scenario import scenario_to_yaml
 from antenna_drake.control.diagram import with_closed_loop_bushing, with_structural_damping
-from antenna_drake.io import atomic_write_bytes, atomic_write_text, to_json
 from antenna_drake.loop_analysis import loop as lp
 from antenna_drake.loop_analysis.linearization import plant_linearization, wrench_from_force_at
+from antenna_drake.outputs.files import atomic_write_bytes, atomic_write_text
+from antenna_drake.outputs.formats import to_json
 from antenna_drake.plant import build_plant
 
 FORMATS = (".mat", ".npz", ".json")

@@ -75,6 +75,8 @@ class _Dask:
 
     def __init__(self, scheduler, security, timeout_s: float):
         self.own = not hasattr(scheduler, "submit")
+        if isinstance(scheduler, dask_client.SchedulerAddress):
+            scheduler, security, timeout_s = scheduler.address, scheduler.security, scheduler.timeout_s
         if self.own:
             self.label, self.settings = dask_client.check_scheduler(scheduler, security)
             self.client = None
@@ -175,12 +177,12 @@ def run_sweep(
         if lock.stale_pid is not None:
             bar.note(f"a previous sweep (pid {lock.stale_pid}) on {out} ended without finishing; "
                      "its finished chunks are checked and reused")
-        removed = store.remove_leftover_temporaries(out)
+        removed = lock.remove_stale()
         if removed:
-            bar.note(f"removed {removed} temporary file(s) left by an interrupted run")
+            bar.note(f"removed {len(removed)} temporary file(s) left by an interrupted run")
         store.check_output(out, force or resumable)
         executor = dask.connect() if dask is not None else None
-        parts = store.PartsStore(out, header, force, bar.note)
+        parts = store.PartsStore(out, header, force, bar.note, lock=lock)
         computed = 0
         for _ in range(3):  # a chunk damaged during the run is recomputed (at most twice)
             pending = [t for t in tasks if not parts.usable(t.index, t.chunk_id, len(t.rows))]
@@ -192,7 +194,7 @@ def run_sweep(
             if executor is not None:
                 results = executor.results(pending)
             else:
-                results = local.results(pending, close_in_child=[lock.fd, parts._journal.fileno()])
+                results = local.results(pending, close_in_child=[lock.fd, parts.journal_fileno()])
             try:
                 for r in results:
                     parts.add(r.index, r.chunk_id, r.csv_rows, r.status_counts)
@@ -229,9 +231,9 @@ def _same_sweep_parts(out: Path, header: dict) -> bool:
     """True when ``out``'s parts folder belongs to this very sweep (a rerun may then replace ``out``)."""
     import json
 
-    try:
-        with open(store.parts_dir(out) / store.MANIFEST, "rb") as f:
-            head = json.loads(f.readline().decode("utf-8"))
+    try:  # never blocks on a FIFO, never follows a link (the store refuses both later, naming them)
+        data = store.read_store_file(store.parts_dir(out) / store.MANIFEST) or b""
+        head = json.loads(data.split(b"\n", 1)[0].decode("utf-8"))
     except (OSError, ValueError, UnicodeDecodeError):
         return False
     return isinstance(head, dict) and head.get("format") == store.FORMAT and all(
