@@ -228,3 +228,16 @@ def test_legs_stiff_enough_for_their_load_are_analysed(capsys):
     assert main(["modal", "--set", "legs.stiffness_n_per_m=1e4", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert min(d["frequencies_hz"]) > 1.0
+
+
+def test_sweep_marks_a_statically_unstable_sample_instead_of_reporting_0_hz(tmp_path, capsys):
+    import csv
+
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "--grid", "leg_stiffness_n_per_m=1000:1e4:2", "--metrics", "modal,harmonic", "--out",
+                 str(out), "--no-progress"]) == 0
+    capsys.readouterr()
+    rows = list(csv.DictReader(ln for ln in out.read_text().splitlines() if not ln.startswith("#")))
+    soft, stiff = rows
+    assert soft["status"] != "ok" and "statically unstable" in soft["reason"] and soft["freq_1_hz"] in ("", "nan")
+    assert stiff["status"] == "ok" and float(stiff["freq_1_hz"]) > 1.0

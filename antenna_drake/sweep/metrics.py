@@ -222,6 +222,8 @@ class ModalMetric(Metric):
         import antenna_drake.analysis.modal  # noqa: F401
 
     def evaluate(self, ctx, X):
+        from antenna_drake.analysis.modal import require_statically_stable
+
         an = _modal_analyser(ctx)
         out = {c: np.full(X.shape[0], np.nan) for c in self.columns}
         errors = {}
@@ -229,6 +231,7 @@ class ModalMetric(Metric):
         for i, x in enumerate(X):  # one Drake evaluation per pose
             try:
                 r = an.analyse(x, method=self.method, check_workspace=False)  # checked in run_chunk
+                require_statically_stable(r, "at this pose")  # its 0 Hz modes are not frequencies
             except Exception as e:
                 errors[i] = f"{type(e).__name__}: {e}"
                 continue
@@ -271,6 +274,7 @@ class HarmonicMetric(Metric):
 
     def evaluate(self, ctx, X):
         from antenna_drake.analysis.frf import harmonic_response
+        from antenna_drake.analysis.modal import require_statically_stable
 
         cached = ctx.cache.get("modal_results", {})
         if cached.get("method") != self.method:
@@ -281,6 +285,7 @@ class HarmonicMetric(Metric):
         for i, x in enumerate(X):
             try:
                 r = cached.get(x.tobytes()) or an.analyse(x, method=self.method, check_workspace=False)
+                require_statically_stable(r, "at this pose")
                 h = harmonic_response(r, amplitude_n=self.amplitude_n, damping_ratio=self.damping_ratio,
                                       f_min_hz=0.0, f_max_hz=self.f_max_hz, num_frequencies=2)
             except Exception as e:
