@@ -346,7 +346,7 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
     F = np.asarray(logs["actuator_forces_n"], float)
     L = np.asarray(logs["leg_lengths_m"], float)
     if t.size < 2:
-        raise ValueError(f"{what}: the logs hold {t.size} sample(s); sizing needs at least 2")
+        raise ConfigError(f"{what}: the logs hold {t.size} sample(s); sizing needs at least 2")
     if "actuator_speed_m_s" in logs:
         v = np.asarray(logs["actuator_speed_m_s"], float)
         speed_note = "nut speed"

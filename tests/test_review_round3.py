@@ -241,3 +241,11 @@ def test_sweep_marks_a_statically_unstable_sample_instead_of_reporting_0_hz(tmp_
     soft, stiff = rows
     assert soft["status"] != "ok" and "statically unstable" in soft["reason"] and soft["freq_1_hz"] in ("", "nan")
     assert stiff["status"] == "ok" and float(stiff["freq_1_hz"]) > 1.0
+
+
+def test_size_of_a_run_that_stopped_at_its_first_sample_is_one_line_exit_2(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["simulate", "--maneuver", "hold", "--duration", "0.05", "--set", "payload.mass_kg=1e6",
+                 "--no-progress", "--out", str(run)]) == 3  # stops at t = 0 (spring deflection), partial results
+    capsys.readouterr()
+    _one_line_exit_2(capsys, ["size", "--run-dir", str(run)], "sample", "at least 2")
