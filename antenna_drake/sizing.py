@@ -320,7 +320,8 @@ def size_motion(scenario: Scenario, t_s, X, V, Vdot, *, what: str = "motion", lo
                         load or LoadDefinition("scenario", float(scenario.payload.mass_kg),
                                                float(scenario.payload.mass_kg), None, "the scenario's payload"),
                         lim, np.asarray(t_s, float), F, v, kin.leg_lengths(g, X), torque,
-                        "closed-form rigid-body leg forces along the commanded motion (no controller, no compliance)")
+                        "closed-form rigid-body leg forces along the commanded motion (no controller, no compliance"
+                        + (", no wind)" if wrench_W is None else ", the wrench given)"))
 
 
 def size_maneuver(scenario: Scenario, maneuver="paper", *, samples: int = 2001, load: LoadDefinition | None = None,

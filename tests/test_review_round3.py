@@ -249,3 +249,9 @@ def test_size_of_a_run_that_stopped_at_its_first_sample_is_one_line_exit_2(tmp_p
                  "--no-progress", "--out", str(run)]) == 3  # stops at t = 0 (spring deflection), partial results
     capsys.readouterr()
     _one_line_exit_2(capsys, ["size", "--run-dir", str(run)], "sample", "at least 2")
+
+
+def test_size_of_a_run_file_with_wind_says_the_closed_form_has_no_wind(capsys):
+    assert main(["size", "--config", "hold_wind20", "--samples", "11", "--json"]) == 0
+    note = json.loads(capsys.readouterr().out)["closed_form"]["note"]
+    assert "no wind" in note and "20 m/s wind is NOT in it" in note

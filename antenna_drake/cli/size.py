@@ -142,6 +142,9 @@ def run(args) -> CommandResult:
 
         check_maneuver_in_workspace(scenario.geometry(), maneuver)
         results.append(sizing.size_maneuver(scenario, maneuver, samples=args.samples or 2001, load=load))
+        if run_cfg.wind is not None:  # the closed form carries no wind load: say so where the run has one
+            results[-1].note += (f"; the run's {run_cfg.wind.mean_speed_m_s:g} m/s wind is NOT in it (the closed loop "
+                                 f"of --closed-loop carries it)")
         if args.closed_loop:
             results.append(_closed_loop(run_cfg, scenario, maneuver, load))
     data = _data(results, load)
