@@ -35,6 +35,7 @@ from antenna_drake.config import yaml_io
 from antenna_drake.config.controllers import (
     ControllerConfigUnion,
     WorkspaceControllerConfig,
+    choose_controller,
     controller_config_class_by_tag,
     controller_name_of,
     controller_names,
@@ -330,9 +331,7 @@ def apply_run_override(run: RunConfig, item: str) -> RunConfig:
         except ConfigError as e:
             raise ConfigError(str(e) if str(e).startswith(source) else f"{source}: {e}") from None
     if parts[0] == "controller" and len(parts) > 1:
-        ctrl = run.controller
-        if ctrl is None:
-            ctrl = default_controller_config("cascade")
+        ctrl = choose_controller(None, run.controller)
         text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
         return dataclasses.replace(run, controller=yaml_io.load_typed(type(ctrl), text, f"--set {item}",
                                                                        defaults=ctrl))

@@ -34,10 +34,9 @@ from antenna_drake import kinematics as kin
 from antenna_drake.config import yaml_io
 from antenna_drake.config.antenna import AntennaConfig
 from antenna_drake.config.controllers import (
-    DEFAULT_CONTROLLER,
     ControllerConfigUnion,
+    choose_controller,
     controller_config_class_by_tag,
-    default_controller_config,
 )
 from antenna_drake.config.scenario_checks import (  # noqa: F401 (re-exported: users import them from here)
     LEG_MODELS,
@@ -394,7 +393,7 @@ def _load_file(name_or_path: str, seen: tuple) -> Scenario:
 
 def _override_controller(scenario: Scenario, item: str) -> Scenario:
     """``--set controller.KEY=VALUE``: a field of the scenario's controller, or of the default (cascade) one."""
-    ctrl = scenario.controller if scenario.controller is not None else default_controller_config(DEFAULT_CONTROLLER)
+    ctrl = choose_controller(None, scenario.controller)
     try:
         parts, value = yaml_io.split_override(item)
         text = yaml_io.override_text(".".join(parts[1:]) + "=" + value, type(ctrl), section="controller")
