@@ -117,6 +117,11 @@ class GustComponents:
 def gust_components(config: WindConfig) -> GustComponents:
     """Frequencies, amplitudes and seeded phases of the gust harmonics (deterministic in ``seed``)."""
     config.validate()
+    return _gust_components(config)
+
+
+def _gust_components(config: WindConfig) -> GustComponents:
+    """:func:`gust_components` of a validated ``config``."""
     K = int(config.num_gust_components)
     edges = np.geomspace(config.gust_min_frequency_hz, config.gust_max_frequency_hz, K + 1)
     f = np.sqrt(edges[:-1] * edges[1:])
@@ -292,8 +297,8 @@ class WindLoad(LeafSystem):
         config.validate()
         self.set_name("wind")
         self._config = config
-        self._components = c = gust_components(config)
-        self._coefficients = dish_coefficients(config)
+        self._components = c = _gust_components(config)  # (validated above)
+        self._coefficients = DishCoefficients(config.aerodynamics, config.coefficient_scale())
         # Constants of the per-update evaluation (the same formulas as wind_wrench, one sample).
         omega = 2 * np.pi * c.frequency_hz
         K = omega.size
