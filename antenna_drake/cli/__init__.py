@@ -82,6 +82,8 @@ class _Parser(argparse.ArgumentParser):
     """Usage errors as one line on stderr (``PROG: error: ...``), exit status 2."""
 
     def error(self, message):  # noqa: D401 - argparse API
+        # an argument may hold line breaks: escaped, so the error stays one line
+        message = str(message).replace("\r", "\\r").replace("\n", "\\n")
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
