@@ -268,3 +268,12 @@ def test_track_linear_flown_pass_has_no_force_spike_at_its_end(tmp_path, capsys)
     with np.load(out / "closed_loop.npz") as z:
         F = np.abs(z["actuator_forces_n"])
     assert F[-10:].max() <= 1.5 * F[-500:-10].max()  # the pass goes on smoothly: no reason for the force to jump
+
+
+@pytest.mark.parametrize("item", ["antenna.frequency_ghz=12", "antenna={frequency_ghz: 12}"])
+def test_track_frequency_flag_and_set_of_the_same_field_are_refused(tmp_path, capsys, item):
+    out = tmp_path / "tr"
+    _one_line_exit_2(capsys, ["track", "--tle", "iss", "--site", "0,0,0", "--start", "2023-09-05T20:40:00Z",
+                              "--duration-s", "60", "--model", "linear", "--frequency-ghz", "14", "--set", item,
+                              "--out", str(out)], "--frequency-ghz", "antenna.frequency_ghz")
+    assert not out.exists()

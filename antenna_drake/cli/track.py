@@ -102,6 +102,10 @@ def _inputs(args):
         raise UsageError(f"--tle: the element set of {tle.name} (epoch {tle.epoch_utc:%Y-%m-%dT%H:%M:%SZ}) is "
                          f"{age.age_days:.1f} days from --start, beyond the limit of {age.limit_days:g} days for a "
                          f"{tle.regime.replace('_', '-')} orbit; use a newer element set")
+    for item in (args.overrides or []) if args.frequency_ghz is not None else []:
+        key = ".".join(part.strip() for part in item.split("=", 1)[0].strip().split("."))
+        if key in ("antenna", "antenna.frequency_ghz"):
+            raise UsageError(f"--frequency-ghz and --set {item} both set antenna.frequency_ghz; give one of them")
     scenario = load_scenario_arg(args)
     if not np.allclose(scenario.antenna.axis_P, [0.0, 0.0, 1.0]):
         raise UsageError(f"antenna.boresight_axis = {list(scenario.antenna.axis_P)}: track points the platform z axis "
