@@ -277,3 +277,10 @@ def test_track_frequency_flag_and_set_of_the_same_field_are_refused(tmp_path, ca
                               "--duration-s", "60", "--model", "linear", "--frequency-ghz", "14", "--set", item,
                               "--out", str(out)], "--frequency-ghz", "antenna.frequency_ghz")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("model", ["full", "linear"])
+def test_a_bushing_softer_than_the_legs_is_refused_by_the_flag_the_user_gave(tmp_path, capsys, model):
+    _one_line_exit_2(capsys, ["simulate", "--model", model, "--maneuver", "hold", "--duration", "0.01",
+                              "--bushing-stiffness", "1e7", "--out", str(tmp_path / "b")],
+                     "--bushing-stiffness", "= 1e+07 N/m", "[2e+07, 1e+13]")

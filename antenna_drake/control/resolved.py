@@ -100,6 +100,10 @@ def resolved_with(run: RunConfig, scenario: Scenario, maneuver: Maneuver | None 
     if maneuver is None:
         maneuver = cfg.custom_maneuver.to_maneuver() if cfg.custom_maneuver is not None else get_maneuver(cfg.maneuver)
     check_maneuver_in_workspace(scenario.geometry(), maneuver)
+    k_b, k_leg = cfg.bushing_stiffness_n_per_m, float(scenario.legs.stiffness_n_per_m)
+    if k_b is not None and k_b < k_leg:  # named as given (the run's field, --bushing-stiffness), not the scenario's
+        raise ScenarioError(f"bushing_stiffness_n_per_m (--bushing-stiffness) = {k_b:g} N/m is softer than the legs "
+                            f"it closes (legs.stiffness_n_per_m = {k_leg:g} N/m); allowed range [{k_leg:g}, 1e+13] N/m")
     cfg.scenario = _absolute_scenario_path(cfg.scenario)  # the recorded run reruns from any folder
     cfg.controller = choose_controller(None, cfg.controller, scenario.controller, exact_state=cfg.exact_state_feedback)
     check_exact_state_controller(cfg)
