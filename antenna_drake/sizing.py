@@ -28,7 +28,9 @@ smaller of ``(length_max - l_0) / (stroke_max - l_0)`` and ``(l_0 - length_min) 
 about the initial length ``l_0``; ``ok`` when these three margins are at least 1. ``rms_force_margin`` is the
 drive's rated (continuous) force over ``rms_force_n``, a thermal figure to judge over a representative duty
 cycle (not part of ``ok``). ``within_limits`` marks every
-sample (all legs inside their force, speed and stroke limits).
+sample (all legs inside their force, speed and stroke limits; in a closed-loop run also no drive saturated: the
+applied force is clamped to the envelope, so a command beyond it shows only in the logged ``saturated``, and a
+run with saturated samples is not ``ok``, ``saturated_samples`` counting them).
 
 Loads (:func:`apply_load`): ``added_load_kg`` *adds* a rigid block to the scenario's payload,
 ``load_kg`` *replaces* its mass (:mod:`antenna_drake.loads`); every output names which
@@ -213,6 +215,9 @@ class SizingResult:
     # The leg (spring) force where it differs from force_n, N (N, 6): a closed-loop log's nut force also carries
     # the rotor's reflected inertia, so the leg's tension is judged on this (None: on force_n).
     leg_force_n: np.ndarray | None = None
+    # (N,) True where a closed-loop run's drive command was beyond its envelope (the logged ``saturated``): the
+    # applied force is clamped there, so only this flag shows the drive short of force (None: not logged).
+    saturated: np.ndarray | None = None
 
     @property
     def power_w(self) -> np.ndarray:
@@ -230,7 +235,8 @@ class SizingResult:
         f_ok = (self.force_n >= lo) & (self.force_n <= hi)
         v_ok = np.abs(self.speed_m_s) <= lim.speed_limit_m_s
         l_ok = (self.length_m >= lim.length_min_m) & (self.length_m <= lim.length_max_m)
-        return np.all(f_ok & v_ok & l_ok, axis=1)
+        inside = np.all(f_ok & v_ok & l_ok, axis=1)
+        return inside if self.saturated is None else inside & ~self.saturated
 
     def legs(self) -> list[dict]:
         """One row per leg (keys :data:`LEG_KEYS`)."""
@@ -276,8 +282,10 @@ class SizingResult:
         worst = {k: min(r[k] for r in legs) for k in ("force_margin", "speed_margin", "stroke_margin")}
         return {"source": self.source, "what": self.what, "scenario": self.scenario_name, **self.load.to_dict(),
                 "ten_tonne_reading": ten_tonne_reading(self.load), "limits": self.limits.to_dict(),
+                "saturated_samples": None if self.saturated is None else int(np.sum(self.saturated)),
                 "num_samples": int(self.t_s.size), "duration_s": float(self.t_s[-1] - self.t_s[0]) if self.t_s.size
-                else 0.0, "legs": legs, "ok": all(r["ok"] for r in legs), **{f"min_{k}": v for k, v in worst.items()},
+                else 0.0, "legs": legs,
+                "ok": all(r["ok"] for r in legs) and (self.saturated is None or not np.any(self.saturated)), **{f"min_{k}": v for k, v in worst.items()},
                 "samples_beyond_limits": int(np.sum(~inside)), "tension_legs": [r["leg"] for r in legs if r["tension"]],
                 "peak_force_n": max(r["peak_force_n"] for r in legs),
                 "peak_speed_m_s": max(r["peak_speed_m_s"] for r in legs),
@@ -360,6 +368,7 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
         leg_force = -float(scenario.legs.stiffness_n_per_m) * d
         if float(scenario.legs.damping_n_s_per_m) > 0.0:
             leg_force -= float(scenario.legs.damping_n_s_per_m) * np.gradient(d, t, axis=0)
+    saturated = np.asarray(logs["saturated"], float) > 0 if "saturated" in logs else None
     lim = actuator_limits(scenario)
     smooth = float(scenario.actuator.coulomb_smoothing_speed_m_s)
     torque = (F + lim.coulomb_friction_n * np.clip(v / smooth, -1.0, 1.0)) / lim.transmission_rad_per_m
@@ -368,7 +377,9 @@ def size_logs(scenario: Scenario, logs: dict, *, what: str = "closed-loop run",
                         load or LoadDefinition("scenario", m0, m0, None, f"the run's own payload ({m0:g} kg)"),
                         lim, t, F, v, L, torque,
                         f"closed-loop run: logged drive force at the nut (friction included), {speed_note}"
-                        + ("; tension from the leg springs" if leg_force is not None else ""), leg_force)
+                        + ("; tension from the leg springs" if leg_force is not None else "")
+                        + (f"; the drive SATURATED (command beyond its envelope) in {int(saturated.sum())} samples"
+                           if saturated is not None and saturated.any() else ""), leg_force, saturated)
 
 
 def _regular(path: Path) -> bool:
@@ -396,7 +407,7 @@ def _read_csv_logs(csv: Path) -> dict:
 
     logs = {"time_s": col.get("time_s"), "actuator_forces_n": legs("leg{}_force_n"),
             "leg_lengths_m": legs("leg{}_length_m"), "actuator_speed_m_s": legs("leg{}_nut_speed_m_s"),
-            "spring_deflection_m": legs("leg{}_spring_m")}
+            "spring_deflection_m": legs("leg{}_spring_m"), "saturated": col.get("saturated")}
     return {k: v for k, v in logs.items() if v is not None}
 
 
@@ -423,11 +434,11 @@ def read_run_logs(folder: str | Path) -> dict:
     if missing:
         raise ConfigError(f"{src}: the run's logs lack {', '.join(missing)}")
     n = np.asarray(logs["time_s"]).shape
-    for k in ("time_s", "actuator_forces_n", "leg_lengths_m", "actuator_speed_m_s", "spring_deflection_m"):
+    for k in ("time_s", "actuator_forces_n", "leg_lengths_m", "actuator_speed_m_s", "spring_deflection_m", "saturated"):
         if k not in logs:
             continue
         a = np.asarray(logs[k])
-        want = n if k == "time_s" else (*n, kin.NUM_LEGS)
+        want = n if k in ("time_s", "saturated") else (*n, kin.NUM_LEGS)
         if a.shape != want or len(n) != 1:
             raise ConfigError(f"{src}: {k} has shape {a.shape}, expected {want} (one row per logged sample)")
         if not np.issubdtype(a.dtype, np.number) or not np.all(np.isfinite(a)):

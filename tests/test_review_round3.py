@@ -284,3 +284,28 @@ def test_a_bushing_softer_than_the_legs_is_refused_by_the_flag_the_user_gave(tmp
     _one_line_exit_2(capsys, ["simulate", "--model", model, "--maneuver", "hold", "--duration", "0.01",
                               "--bushing-stiffness", "1e7", "--out", str(tmp_path / "b")],
                      "--bushing-stiffness", "= 1e+07 N/m", "[2e+07, 1e+13]")
+
+
+def test_closed_loop_sizing_of_a_saturated_run_is_not_ok():
+    """The applied nut force of a saturating drive is clamped to its envelope, so margins from it stay >= 1; the
+    logged saturation flag (the command beyond the envelope) must make the sizing not ok."""
+    s = load_scenario("paper_k1")
+    t = np.linspace(0.0, 1.0, 101)
+    logs = {"time_s": t, "actuator_forces_n": np.full((t.size, 6), 150.0), "leg_lengths_m": np.full((t.size, 6), 1.3),
+            "actuator_speed_m_s": np.zeros((t.size, 6)), "saturated": (t > 0.8).astype(float)}
+    d = sizing.size_logs(s, logs).to_dict()
+    assert all(row["ok"] for row in d["legs"])  # every margin from the clamped force is fine ...
+    assert not d["ok"] and d["saturated_samples"] == 20 == d["samples_beyond_limits"]  # ... but the drive saturated
+    logs["saturated"] = np.zeros(t.size)
+    d = sizing.size_logs(s, logs).to_dict()
+    assert d["ok"] and d["saturated_samples"] == 0 == d["samples_beyond_limits"]
+
+
+@pytest.mark.slow
+def test_size_closed_loop_of_a_drive_too_slow_for_the_slew_is_not_ok(capsys):
+    assert main(["size", "--closed-loop", "--no-progress", "--json", "--samples", "201",
+                 "--set", "actuator.drive_envelope=torque_speed", "--set", "actuator.motor_corner_speed_rpm=200",
+                 "--set", "actuator.motor_no_load_speed_rpm=300"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert not d["closed_form"]["ok"]  # the slew needs 0.12 m/s, the drive gives no force beyond 0.1 m/s
+    assert not d["closed_loop"]["ok"] and d["closed_loop"]["saturated_samples"] > 0 and not d["ok"]
