@@ -309,3 +309,14 @@ def test_size_closed_loop_of_a_drive_too_slow_for_the_slew_is_not_ok(capsys):
     d = json.loads(capsys.readouterr().out)
     assert not d["closed_form"]["ok"]  # the slew needs 0.12 m/s, the drive gives no force beyond 0.1 m/s
     assert not d["closed_loop"]["ok"] and d["closed_loop"]["saturated_samples"] > 0 and not d["ok"]
+
+
+def test_linear_mode_summary_has_every_pointing_key_and_boresight_within_the_rotation(tmp_path, capsys):
+    from antenna_drake.cli.pointing_args import POINTING_KEYS
+
+    out = tmp_path / "lin"
+    assert main(["simulate", "--model", "linear", "--maneuver", "paper", "--duration", "0.3", "--no-progress",
+                 "--out", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [k for k in POINTING_KEYS if k not in d] == []
+    assert 0 < d["max_boresight_error_deg"] <= d["max_rotation_angle_deg"] * (1 + 1e-12)

@@ -64,6 +64,7 @@ def run_linear(args, cfg, scenario, maneuver) -> CommandResult:
             "max_tracking_error_deg": float(rpy[:, 3:].max()) if rpy.shape[1] > 3 else float(rpy.max()),
             "max_tracking_error_rpy_deg": rpy[:, -3:].max(axis=0).tolist(),
             "max_position_error_m": float(np.max(np.linalg.norm(e[:, :3], axis=1))),
+            "max_rotation_angle_deg": float(np.degrees(np.max(np.linalg.norm(e[:, 3:], axis=1)))),
             "max_actuator_force_n": s["max_actuator_force_n"], "max_actuator_speed_m_s": s["max_actuator_speed_m_s"],
             "saturated": s["saturated"], "simulated_time_s": s["simulated_time_s"], "wall_time_s": s["wall_time_s"],
             "model_build_s": s["model_build_s"], "real_time_factor": s["real_time_factor"],
