@@ -320,3 +320,14 @@ def test_linear_mode_summary_has_every_pointing_key_and_boresight_within_the_rot
     d = json.loads(capsys.readouterr().out)
     assert [k for k in POINTING_KEYS if k not in d] == []
     assert 0 < d["max_boresight_error_deg"] <= d["max_rotation_angle_deg"] * (1 + 1e-12)
+
+
+def test_size_never_replaces_the_run_folder_it_reads(run_folder, tmp_path, capsys):
+    parent = tmp_path / "parent"
+    parent.mkdir()
+    d = _copy(run_folder, parent / "run")
+    before = sorted(p.name for p in d.iterdir())
+    for out in (d, parent):
+        _one_line_exit_2(capsys, ["size", "--run-dir", str(d), "--out", str(out), "--force"], "--run-dir", "--out")
+    assert sorted(p.name for p in d.iterdir()) == before
+    assert main(["size", "--run-dir", str(d), "--out", str(d / "sizing")]) == 0  # beside the logs is fine

@@ -93,6 +93,11 @@ def _check_args(args) -> None:
             raise UsageError(f"--run-dir {d}: no closed_loop.npz or closed_loop.csv (not a simulate output folder)")
         if not (d / "metadata.json").is_file():
             raise UsageError(f"--run-dir {d}: no metadata.json (the run's scenario and limits are recorded there)")
+        if args.out is not None:
+            out, run_dir = Path(args.out).resolve(), d.resolve()
+            if out == run_dir or out in run_dir.parents:  # replacing --out would delete the run being sized
+                raise UsageError(f"--out {args.out} holds --run-dir {d}: writing it would replace the run's own logs; "
+                                 f"choose another --out")
 
 
 def _resolve_run(args):
