@@ -268,3 +268,66 @@ def test_track_linear_flown_pass_has_no_force_spike_at_its_end(tmp_path, capsys)
     with np.load(out / "closed_loop.npz") as z:
         F = np.abs(z["actuator_forces_n"])
     assert F[-10:].max() <= 1.5 * F[-500:-10].max()  # the pass goes on smoothly: no reason for the force to jump
+
+
+@pytest.mark.parametrize("item", ["antenna.frequency_ghz=12", "antenna={frequency_ghz: 12}"])
+def test_track_frequency_flag_and_set_of_the_same_field_are_refused(tmp_path, capsys, item):
+    out = tmp_path / "tr"
+    _one_line_exit_2(capsys, ["track", "--tle", "iss", "--site", "0,0,0", "--start", "2023-09-05T20:40:00Z",
+                              "--duration-s", "60", "--model", "linear", "--frequency-ghz", "14", "--set", item,
+                              "--out", str(out)], "--frequency-ghz", "antenna.frequency_ghz")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("model", ["full", "linear"])
+def test_a_bushing_softer_than_the_legs_is_refused_by_the_flag_the_user_gave(tmp_path, capsys, model):
+    _one_line_exit_2(capsys, ["simulate", "--model", model, "--maneuver", "hold", "--duration", "0.01",
+                              "--bushing-stiffness", "1e7", "--out", str(tmp_path / "b")],
+                     "--bushing-stiffness", "= 1e+07 N/m", "[2e+07, 1e+13]")
+
+
+def test_closed_loop_sizing_of_a_saturated_run_is_not_ok():
+    """The applied nut force of a saturating drive is clamped to its envelope, so margins from it stay >= 1; the
+    logged saturation flag (the command beyond the envelope) must make the sizing not ok."""
+    s = load_scenario("paper_k1")
+    t = np.linspace(0.0, 1.0, 101)
+    logs = {"time_s": t, "actuator_forces_n": np.full((t.size, 6), 150.0), "leg_lengths_m": np.full((t.size, 6), 1.3),
+            "actuator_speed_m_s": np.zeros((t.size, 6)), "saturated": (t > 0.8).astype(float)}
+    d = sizing.size_logs(s, logs).to_dict()
+    assert all(row["ok"] for row in d["legs"])  # every margin from the clamped force is fine ...
+    assert not d["ok"] and d["saturated_samples"] == 20 == d["samples_beyond_limits"]  # ... but the drive saturated
+    logs["saturated"] = np.zeros(t.size)
+    d = sizing.size_logs(s, logs).to_dict()
+    assert d["ok"] and d["saturated_samples"] == 0 == d["samples_beyond_limits"]
+
+
+@pytest.mark.slow
+def test_size_closed_loop_of_a_drive_too_slow_for_the_slew_is_not_ok(capsys):
+    assert main(["size", "--closed-loop", "--no-progress", "--json", "--samples", "201",
+                 "--set", "actuator.drive_envelope=torque_speed", "--set", "actuator.motor_corner_speed_rpm=200",
+                 "--set", "actuator.motor_no_load_speed_rpm=300"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert not d["closed_form"]["ok"]  # the slew needs 0.12 m/s, the drive gives no force beyond 0.1 m/s
+    assert not d["closed_loop"]["ok"] and d["closed_loop"]["saturated_samples"] > 0 and not d["ok"]
+
+
+def test_linear_mode_summary_has_every_pointing_key_and_boresight_within_the_rotation(tmp_path, capsys):
+    from antenna_drake.cli.pointing_args import POINTING_KEYS
+
+    out = tmp_path / "lin"
+    assert main(["simulate", "--model", "linear", "--maneuver", "paper", "--duration", "0.3", "--no-progress",
+                 "--out", str(out), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [k for k in POINTING_KEYS if k not in d] == []
+    assert 0 < d["max_boresight_error_deg"] <= d["max_rotation_angle_deg"] * (1 + 1e-12)
+
+
+def test_size_never_replaces_the_run_folder_it_reads(run_folder, tmp_path, capsys):
+    parent = tmp_path / "parent"
+    parent.mkdir()
+    d = _copy(run_folder, parent / "run")
+    before = sorted(p.name for p in d.iterdir())
+    for out in (d, parent):
+        _one_line_exit_2(capsys, ["size", "--run-dir", str(d), "--out", str(out), "--force"], "--run-dir", "--out")
+    assert sorted(p.name for p in d.iterdir()) == before
+    assert main(["size", "--run-dir", str(d), "--out", str(d / "sizing")]) == 0  # beside the logs is fine
