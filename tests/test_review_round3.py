@@ -257,17 +257,18 @@ def test_size_of_a_run_file_with_wind_says_the_closed_form_has_no_wind(capsys):
     assert "no wind" in note and "20 m/s wind is NOT in it" in note
 
 
-@pytest.mark.xfail(strict=True, reason="linear mode along a sampled pass: the drive force ramps to about 8 times its "
-                                       "level over the last reference interval (the full model does not); "
-                                       "loop_analysis/linear_sim.py is being changed")
 def test_track_linear_flown_pass_has_no_force_spike_at_its_end(tmp_path, capsys):
+    """The linear mode logs the samples k T <= duration, as the simulation does: one more sample lay past a sampled
+    path's end, where its rates are zero, and the friction band there read the nut speed as a 2 kN force."""
     out = tmp_path / "track"
     assert main(["track", "--tle", "iss", "--site", "35,139,0", "--start", "2023-09-05T20:40:00Z", "--duration-s",
                  "900", "--model", "linear", "--max-flown-s", "5", "--no-progress", "--out", str(out)]) == 0
     capsys.readouterr()
     with np.load(out / "closed_loop.npz") as z:
         F = np.abs(z["actuator_forces_n"])
+        step = np.diff(z["desired_pose"][-3:, 3:], axis=0)
     assert F[-10:].max() <= 1.5 * F[-500:-10].max()  # the pass goes on smoothly: no reason for the force to jump
+    np.testing.assert_allclose(step[-1], step[-2], rtol=1e-2)  # the last sample still lies on the path
 
 
 @pytest.mark.parametrize("item", ["antenna.frequency_ghz=12", "antenna={frequency_ghz: 12}"])

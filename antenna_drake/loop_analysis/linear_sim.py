@@ -311,7 +311,7 @@ def simulate_linear(scenario, maneuver, config, *, controller_scenario=None, mod
     build_s = time.perf_counter() - wall0
     duration = maneuver.move_duration_s if config.duration_s is None else float(config.duration_s)
     T = m.T
-    N = int(round(duration / T)) + 1
+    N = int(math.floor(duration / T + 1e-9)) + 1  # samples at k T <= duration, as the simulation logs them
     t = np.arange(N) * T
     nodes_p = m.nodes.p
     last = nodes_p.size - 1
