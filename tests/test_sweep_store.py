@@ -308,3 +308,15 @@ def test_num_samples_in_json_is_the_number_of_rows_written(tmp_path):
     d = json.loads(r.stdout)
     assert r.returncode == 0 and d["num_samples"] == 21 == len(out.read_text().splitlines()) - 1
     assert sum(d["status_counts"].values()) == 21
+
+
+def test_chunks_of_another_scenario_with_the_same_shape_are_never_reused(tmp_path, scenario_k1):
+    """Same samples, metrics and chunk size but another mechanism: the fingerprint refuses the saved chunks."""
+    from antenna_drake.config.scenario import load_scenario
+
+    out = tmp_path / "s.csv"
+    _interrupted(scenario_k1, out, after=2)
+    with pytest.raises(sw.SweepOutputError, match="different sweep"):
+        _run(load_scenario("paper_calibrated"), out)
+    res = _run(scenario_k1, out)  # the same sweep resumes and reuses what it saved
+    assert res.chunks_computed == 7 - 2

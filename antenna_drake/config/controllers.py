@@ -25,11 +25,11 @@ positive value overrides the derived one.
 
 
 import dataclasses
-import importlib.metadata
 import math
 from typing import Any, ClassVar
 
 from antenna_drake.config import validation as v
+from antenna_drake.config.plugins import load_entry_point_group
 from antenna_drake.config.validation import ConfigError
 
 #: Largest control rate accepted, Hz (the period's lower bound is its inverse).
@@ -210,7 +210,6 @@ CONTROLLERS: dict[str, ControllerPlugin] = {}
 ENTRY_POINT_GROUP = "antenna_drake.controllers"
 
 _BUILT_IN = ("cascade", "inverse_dynamics", "pd_legs")
-_entry_points_loaded = False
 
 
 def register_controller(name: str, config_class: type, build, description: str, **defaults) -> ControllerPlugin:
@@ -264,18 +263,7 @@ def load_entry_points() -> None:
     An entry point names a module whose import registers its controller(s) with :func:`register_controller`,
     or a function that does when called. A plug-in that fails to load is a ConfigError naming it.
     """
-    global _entry_points_loaded
-    if _entry_points_loaded:
-        return
-    _entry_points_loaded = True
-    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obj = ep.load()
-            if callable(obj) and not isinstance(obj, type):
-                obj()
-        except Exception as e:  # noqa: BLE001 - any failure of a plug-in is reported as one line
-            raise ConfigError(f"controller plug-in {ep.name} ({ep.value}, entry point group {ENTRY_POINT_GROUP}) "
-                              f"failed to load: {type(e).__name__}: {e}") from None
+    load_entry_point_group(ENTRY_POINT_GROUP, "controller")
 
 
 def registered_controllers() -> dict[str, ControllerPlugin]:

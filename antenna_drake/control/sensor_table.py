@@ -17,13 +17,12 @@ sensor(s), or a function that does when called). A sensor outside the package re
 from __future__ import annotations
 
 import dataclasses
-import importlib.metadata
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from antenna_drake.config.validation import ConfigError
+from antenna_drake.config.plugins import load_entry_point_group
 
 #: Entry-point group of sensors outside the package.
 ENTRY_POINT_GROUP = "antenna_drake.sensors"
@@ -66,7 +65,6 @@ class Sensor:
 _N = 6
 _SENSORS: dict[str, Sensor] = {}
 _BUILT_IN = ("encoder_leg_lengths", "load_cell_forces", "imu_attitude", "imu_angular_velocity")
-_entry_points_loaded = False
 
 
 def register_sensor(sensor: Sensor) -> Sensor:
@@ -97,18 +95,7 @@ def register_sensor(sensor: Sensor) -> Sensor:
 
 def load_entry_points() -> None:
     """Import the sensors of installed packages (entry-point group ``antenna_drake.sensors``), once."""
-    global _entry_points_loaded
-    if _entry_points_loaded:
-        return
-    _entry_points_loaded = True
-    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obj = ep.load()
-            if callable(obj) and not isinstance(obj, type):
-                obj()
-        except Exception as e:  # noqa: BLE001 - any failure of a plug-in is reported as one line
-            raise ConfigError(f"sensor plug-in {ep.name} ({ep.value}, entry point group {ENTRY_POINT_GROUP}) "
-                              f"failed to load: {type(e).__name__}: {e}") from None
+    load_entry_point_group(ENTRY_POINT_GROUP, "sensor")
 
 
 def sensors() -> tuple[Sensor, ...]:
