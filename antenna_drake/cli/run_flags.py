@@ -22,6 +22,7 @@ from typing import Any
 
 from antenna_drake.cli.common import UsageError
 from antenna_drake.config.model_error import FIELDS as MODEL_ERROR_FIELDS
+from antenna_drake.config.model_error import ModelErrorConfig
 from antenna_drake.config.run import RunConfig
 from antenna_drake.control.resolved import ResolvedRun, resolve_run
 
@@ -72,6 +73,12 @@ class Flag:
         return value is not None and value is not False if self.dest != "plots" else value is not None
 
 
+#: The Python type of each model-error field (float, int or list), to name a wrong value by the flag given.
+_MODEL_ERROR_TYPES = {f.name: (f.type if isinstance(f.type, type) else
+                               {"float": float, "int": int}.get(str(f.type), list))
+                      for f in dataclasses.fields(ModelErrorConfig)}
+
+
 def _model_error_items(given: list[str], args) -> list[Override]:
     """``--model-error KEY=VALUE`` (repeatable): ``model_error.KEY=VALUE``; a key twice, or a ``--set`` of it, exits 2."""
     seen: dict[str, str] = {}
@@ -87,6 +94,15 @@ def _model_error_items(given: list[str], args) -> list[Override]:
             raise UsageError(f"--model-error {seen[key]} and --model-error {item} both set model_error.{key}; "
                              "give one of them")
         seen[key] = item
+        kind = _MODEL_ERROR_TYPES[key]
+        if kind in (float, int):
+            try:
+                number = float(value)
+                if kind is int and (not number.is_integer() or "." in value or "e" in value.lower()):
+                    raise ValueError
+            except ValueError:
+                what = "a whole number" if kind is int else "a number"
+                raise UsageError(f"--model-error {item}: {key} takes {what}, got {value.strip()!r}") from None
         for other in getattr(args, "overrides", []) or []:
             if _key(other) in ("model_error", f"model_error.{key}"):
                 raise UsageError(f"--model-error {item} and --set {other} both set model_error.{key}; give one of them")
