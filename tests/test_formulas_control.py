@@ -4,6 +4,7 @@ Each test computes the documented expression independently (from the configurati
 under test) at non-trivial values: tilted attitudes, non-zero accelerations, latencies above one sample.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -232,3 +233,54 @@ def test_coulomb_friction_opposes_the_nut_velocity_not_its_position(calibrated):
     ap.plant.SetVelocities(pctx, v)
     friction = diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx)
     np.testing.assert_allclose(friction, -fc * np.clip(v_nut / vs, -1, 1), rtol=1e-12, atol=1e-9)
+
+
+def test_lugre_steady_friction_is_the_documented_stribeck_curve(calibrated):
+    """-g(v) sgn(v), g(v) = F_c + (F_s - F_c) exp(-(v / v_st)^2), at speeds around the Stribeck speed."""
+    from antenna_drake.control.actuators import lugre_steady_force_n
+
+    a = dataclasses.replace(calibrated.actuator, friction_model="lugre")
+    fc, fs, vst = a.coulomb_friction_n, a.stiction_friction_n, a.stribeck_speed_m_s
+    assert fs > fc > 0
+    v = np.array([-3.0, -1.0, -0.3, 0.2, 0.5, 1.0, 2.0, 4.0]) * vst
+    g = fc + (fs - fc) * np.exp(-(v / vst) ** 2)
+    np.testing.assert_allclose(lugre_steady_force_n(a, v), -g * np.sign(v), rtol=1e-12)
+    np.testing.assert_allclose(lugre_steady_force_n(a, [1e3 * vst]), [-fc], rtol=1e-9)  # fast: Coulomb
+    np.testing.assert_allclose(lugre_steady_force_n(a, [1e-6 * vst]), [-fs], rtol=1e-9)  # slow: breakaway
+
+
+def test_lugre_small_signal_friction_is_a_spring_and_damper_at_the_nut(calibrated):
+    """For linear analyses: F = -sigma_0 (x_nut - x_nut0) - sigma_1 v on each nut, and only with lugre."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from antenna_drake.control.actuators import add_actuator_drive
+    from antenna_drake.plant import build_plant
+
+    def friction(model, x_nut, v_nut, x0):
+        s = dataclasses.replace(calibrated, actuator=dataclasses.replace(calibrated.actuator, friction_model=model))
+        builder = DiagramBuilder()
+        ap = build_plant(s, builder, series_elastic=True)
+        drive = add_actuator_drive(builder, ap, coulomb=False, small_signal_friction=True, nut_positions_m=x0)
+        builder.ExportInput(drive.command_input, "command")
+        builder.ExportOutput(drive.applied_force_output, "applied")
+        builder.ExportOutput(drive.drive_force_output, "drive")
+        diagram = builder.Build()
+        ctx = diagram.CreateDefaultContext()
+        diagram.get_input_port(0).FixValue(ctx, np.zeros(6))
+        pctx = ap.plant.GetMyMutableContextFromRoot(ctx)
+        q, v = ap.plant.GetPositions(pctx).copy(), np.zeros(ap.plant.num_velocities())
+        q[np.asarray(ap.actuator_q_index)] = x_nut
+        v[np.asarray(ap.actuator_v_index)] = v_nut
+        ap.plant.SetPositions(pctx, q)
+        ap.plant.SetVelocities(pctx, v)
+        return diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx), s.actuator
+
+    x_nut = np.array([1e-5, -2e-5, 0.0, 3e-6, 5e-6, -1e-6])
+    v_nut = np.array([1e-4, 0.0, -2e-4, 5e-5, -1e-5, 0.0])
+    x0 = np.array([0.0, 1e-6, 0.0, -1e-6, 0.0, 2e-6])
+    f, a = friction("lugre", x_nut, v_nut, x0)
+    expected = -a.bristle_stiffness_n_per_m * (x_nut - x0) - a.bristle_damping_n_s_per_m * v_nut
+    assert np.max(np.abs(a.bristle_damping_n_s_per_m * v_nut)) > 1e-3 * np.max(np.abs(expected))
+    np.testing.assert_allclose(f, expected, rtol=1e-10, atol=1e-9)
+    f_coulomb, _ = friction("smoothed_coulomb", x_nut, v_nut, x0)
+    np.testing.assert_allclose(f_coulomb, 0.0, atol=1e-12)  # the smoothed ramp is left out of linear analyses
