@@ -200,17 +200,17 @@ def test_each_sensor_samples_at_its_own_period(se_plant):
     assert imu_changes == pytest.approx((n - 1) * T_enc / T_imu, abs=1)
 
 
-def test_coulomb_friction_opposes_the_nut_velocity_not_its_position(calibrated):
-    """Applied actuator force = drive force - F_c sat(v_nut / v_s): zero friction at rest whatever the nut's
-    position, the ramp below v_s and the full F_c above it, against the sign of each nut's velocity."""
+def _nut_friction(scenario, x_nut, v_nut, **drive_options):
+    """Applied minus drive force at the nuts (N, 6): the drive chain's friction for nut positions ``x_nut`` (m)
+    and speeds ``v_nut`` (m/s), the rest of the plant at its default state, a zero command."""
     from pydrake.systems.framework import DiagramBuilder
 
     from antenna_drake.control.actuators import add_actuator_drive
     from antenna_drake.plant import build_plant
 
     builder = DiagramBuilder()
-    ap = build_plant(calibrated, builder, series_elastic=True)
-    drive = add_actuator_drive(builder, ap, coulomb=True)
+    ap = build_plant(scenario, builder, series_elastic=True)
+    drive = add_actuator_drive(builder, ap, **drive_options)
     builder.ExportInput(drive.command_input, "command")
     builder.ExportOutput(drive.applied_force_output, "applied")
     builder.ExportOutput(drive.drive_force_output, "drive")
@@ -218,21 +218,25 @@ def test_coulomb_friction_opposes_the_nut_velocity_not_its_position(calibrated):
     ctx = diagram.CreateDefaultContext()
     diagram.get_input_port(0).FixValue(ctx, np.zeros(6))
     pctx = ap.plant.GetMyMutableContextFromRoot(ctx)
+    q, v = ap.plant.GetPositions(pctx).copy(), np.zeros(ap.plant.num_velocities())
+    q[np.asarray(ap.actuator_q_index)] = x_nut
+    v[np.asarray(ap.actuator_v_index)] = v_nut
+    ap.plant.SetPositions(pctx, q)
+    ap.plant.SetVelocities(pctx, v)
+    return diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx)
+
+
+def test_coulomb_friction_opposes_the_nut_velocity_not_its_position(calibrated):
+    """Applied actuator force = drive force - F_c sat(v_nut / v_s): zero friction at rest whatever the nut's
+    position, the ramp below v_s and the full F_c above it, against the sign of each nut's velocity."""
     a = calibrated.actuator
     fc, vs = a.coulomb_friction_n, a.coulomb_smoothing_speed_m_s
     assert fc > 0
-    q = ap.plant.GetPositions(pctx).copy()
-    q[np.asarray(ap.actuator_q_index)] = np.array([1e-3, -2e-3, 5e-4, 0.0, 3e-3, -1e-3])  # displaced nuts
-    ap.plant.SetPositions(pctx, q)
-    v = np.zeros(ap.plant.num_velocities())
-    ap.plant.SetVelocities(pctx, v)
-    at_rest = diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx)
-    np.testing.assert_allclose(at_rest, 0.0, atol=1e-9)
+    x_nut = np.array([1e-3, -2e-3, 5e-4, 0.0, 3e-3, -1e-3])  # displaced nuts
+    np.testing.assert_allclose(_nut_friction(calibrated, x_nut, np.zeros(6), coulomb=True), 0.0, atol=1e-9)
     v_nut = np.array([0.5, -0.25, 2.0, -3.0, 0.0, 0.1]) * vs
-    v[np.asarray(ap.actuator_v_index)] = v_nut
-    ap.plant.SetVelocities(pctx, v)
-    friction = diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx)
-    np.testing.assert_allclose(friction, -fc * np.clip(v_nut / vs, -1, 1), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(_nut_friction(calibrated, x_nut, v_nut, coulomb=True),
+                               -fc * np.clip(v_nut / vs, -1, 1), rtol=1e-12, atol=1e-9)
 
 
 def test_lugre_steady_friction_is_the_documented_stribeck_curve(calibrated):
@@ -251,29 +255,10 @@ def test_lugre_steady_friction_is_the_documented_stribeck_curve(calibrated):
 
 def test_lugre_small_signal_friction_is_a_spring_and_damper_at_the_nut(calibrated):
     """For linear analyses: F = -sigma_0 (x_nut - x_nut0) - sigma_1 v on each nut, and only with lugre."""
-    from pydrake.systems.framework import DiagramBuilder
-
-    from antenna_drake.control.actuators import add_actuator_drive
-    from antenna_drake.plant import build_plant
-
     def friction(model, x_nut, v_nut, x0):
         s = dataclasses.replace(calibrated, actuator=dataclasses.replace(calibrated.actuator, friction_model=model))
-        builder = DiagramBuilder()
-        ap = build_plant(s, builder, series_elastic=True)
-        drive = add_actuator_drive(builder, ap, coulomb=False, small_signal_friction=True, nut_positions_m=x0)
-        builder.ExportInput(drive.command_input, "command")
-        builder.ExportOutput(drive.applied_force_output, "applied")
-        builder.ExportOutput(drive.drive_force_output, "drive")
-        diagram = builder.Build()
-        ctx = diagram.CreateDefaultContext()
-        diagram.get_input_port(0).FixValue(ctx, np.zeros(6))
-        pctx = ap.plant.GetMyMutableContextFromRoot(ctx)
-        q, v = ap.plant.GetPositions(pctx).copy(), np.zeros(ap.plant.num_velocities())
-        q[np.asarray(ap.actuator_q_index)] = x_nut
-        v[np.asarray(ap.actuator_v_index)] = v_nut
-        ap.plant.SetPositions(pctx, q)
-        ap.plant.SetVelocities(pctx, v)
-        return diagram.get_output_port(0).Eval(ctx) - diagram.get_output_port(1).Eval(ctx), s.actuator
+        return _nut_friction(s, x_nut, v_nut, coulomb=False, small_signal_friction=True, nut_positions_m=x0), \
+            s.actuator
 
     x_nut = np.array([1e-5, -2e-5, 0.0, 3e-6, 5e-6, -1e-6])
     v_nut = np.array([1e-4, 0.0, -2e-4, 5e-5, -1e-5, 0.0])
