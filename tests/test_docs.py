@@ -44,11 +44,24 @@ def test_readme_links_the_user_guide():
 PROCESS_WORDS = re.compile(r"\b(issues?|round|rounds|helpers?|PAPER_NOTES|DRAKE_NOTES|STYLE\.md)\b", re.I)
 
 
-@pytest.mark.parametrize("name", ["README", *GUIDE[:9]])
-def test_no_process_words(name):
-    page = ROOT / "README.md" if name == "README" else ROOT / "docs" / f"{name}.md"
-    hits = PROCESS_WORDS.findall(page.read_text(encoding="utf-8"))
-    assert not hits, f"{page.name}: {hits}"
+@pytest.mark.parametrize("page", ["README.md", "benchmarks/README.md",
+                                  *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))])
+def test_no_process_words(page):
+    hits = PROCESS_WORDS.findall((ROOT / page).read_text(encoding="utf-8"))
+    assert not hits, f"{page}: {hits}"
+
+
+def test_the_reports_texts_speak_of_the_product():
+    """The report's notes are string literals of antenna_drake/paper/: none speaks of issues or rounds."""
+    import ast
+
+    words = re.compile(r"\b(the issue|issue \d+|first round|this round|last round)\b", re.I)
+    hits = []
+    for path in sorted((ROOT / "antenna_drake" / "paper").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and words.search(node.value):
+                hits.append(f"{path.name}:{node.lineno}: {words.search(node.value)[0]}")
+    assert not hits, hits
 
 
 def test_readme_quick_start_commands_parse_and_the_template_loads(tmp_path):

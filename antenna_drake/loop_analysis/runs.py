@@ -92,6 +92,15 @@ def run_one(spec: RunSpec) -> RunSignals:
 _FORKED_TASKS: list = []
 
 
+def _worker_signals() -> None:
+    """A pool worker leaves SIGINT to the command (which stops the batch) and ends quietly on SIGTERM (the
+    pool's terminate): it must not inherit the command's handler, which raises KeyboardInterrupt."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _run_task(i: int):
     name, task = _FORKED_TASKS[i]
     try:
@@ -125,7 +134,7 @@ class TaskBatch:
             import multiprocessing
 
             _FORKED_TASKS = self.tasks
-            self._pool = multiprocessing.get_context("fork").Pool(self.workers)
+            self._pool = multiprocessing.get_context("fork").Pool(self.workers, initializer=_worker_signals)
             self._async = self._pool.map_async(_run_task, range(len(self.tasks)), chunksize=1)
 
     def results(self) -> dict:
@@ -133,10 +142,15 @@ class TaskBatch:
         global _FORKED_TASKS
         if self._pool is None:
             return {name: task() for name, task in self.tasks}
+        done = False
         try:
             out = self._async.get()
+            done = True
         finally:
-            self._pool.terminate()
+            if done:  # every task returned: the workers exit on their own
+                self._pool.close()
+            else:
+                self._pool.terminate()
             self._pool.join()
             self._pool = None
             _FORKED_TASKS = []

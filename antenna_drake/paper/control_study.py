@@ -195,7 +195,7 @@ def _margins_table(rows) -> Table:
         rows,
         note="Predicted: the exact linear sampled loop (Drake linearization of plant and drives, the controller's "
              "update linearised, 1 kHz hold, one sample of sensor latency) at the initial position, the "
-             "controller's model exact. The issue requires stable, |gain margin| >= 6 dB and phase margin >= 40 deg "
+             "controller's model exact. The requirement: stable, |gain margin| >= 6 dB and phase margin >= 40 deg "
              "(a negative gain margin: a gain reduction by that much destabilises, the loop is conditionally "
              "stable). For an unstable loop the pole of largest abs(z) is given instead of the lightest. Assumed: the "
              "actuator (reflected mass, friction, drive lag), the sensors and the cascade's gain fractions.",
@@ -250,8 +250,8 @@ def _tracking_table(rows) -> Table:
              "the dish axis; final: the largest component at the last sample. Given: the paper's "
              "+-0.05 deg bound. Assumed: the `paper` maneuver (roll 5, pitch 10, yaw 10 deg, minimum-jerk in 2 s), "
              "the wind model (mean speed, Kaimal gusts, seed 0, aerodynamic coefficients), the sensors (noise, "
-             "quantisation, latency), the actuators, the controller's 20 % heavy platform/payload model. The first "
-             "round's plant is an ideal force source on rigid legs read by an exact state (kept for comparison, "
+             "quantisation, latency), the actuators, the controller's 20 % heavy platform/payload model. The "
+             "ideal-force plant is an ideal force source on rigid legs read by an exact state (kept for comparison, "
              "not for sizing).",
         digits=4)
 
