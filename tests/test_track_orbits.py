@@ -17,7 +17,7 @@ T0 = parse_utc("2023-09-05T00:00:00Z")
 
 
 def _skyfield(tle, site, t0, t):
-    sky = pytest.importorskip("skyfield.api")
+    import skyfield.api as sky  # in the test extras: the independent look angles never skip
     ts = sky.load.timescale(builtin=True)
     sat = sky.EarthSatellite(tle.line1, tle.line2, tle.name, ts)
     top = sky.wgs84.latlon(site.latitude_deg, site.longitude_deg, elevation_m=site.height_m)
